@@ -77,8 +77,14 @@ def main(argv=None) -> int:
     from .material import MaterialParameterError
     try:
         scene = load_scene(args.scene, args.overrides)
-        from .pile_problem import problem_from_scene
-        problem_from_scene(scene)  # every check that does not need a mesh
+        if "domain" in scene:
+            from .general_problem import check_general
+            check_general(scene)  # the file's groups against the boundary table
+        else:
+            from .pile_problem import problem_from_scene
+            from .states import resolve_start_from
+            problem_from_scene(scene)  # every check that does not need a mesh
+            resolve_start_from(scene)
     except SceneError as exc:
         return _fail(str(exc))
     except MeshParameterError as exc:  # PileMeshSpec validates in its constructor (cell-count cap)
@@ -98,7 +104,13 @@ def main(argv=None) -> int:
                                          "newton_iterations_total")}
         brief["time_s"] = round(summary["timing_s"]["run_total"], 2)
         brief["cells"] = summary["mesh"]["cells"]
-        brief["equilibrium_relative_error"] = summary["equilibrium"]["relative_error"]
+        if "equilibrium" in summary:
+            brief["equilibrium_relative_error"] = summary["equilibrium"]["relative_error"]
+        if summary.get("collapse_load_factor") is not None:
+            brief["collapse_load_factor"] = summary["collapse_load_factor"]
+        if summary.get("experiment"):
+            brief["experiment_held"] = summary["experiment"]["held"]
+            brief["experiment_force_held"] = summary["experiment"]["force_held"]
         print(json.dumps(brief))
         print(f"outputs in {out}")
         if not summary["converged"]:

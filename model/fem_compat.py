@@ -298,3 +298,10 @@ def num_owned_dofs(V) -> int:
     """Owned dofs of V on this rank, unrolled (blocks times block size); dof indices
     below this are owned, the others ghosts (added for model/limit_load.py)."""
     return V.dofmap.index_map.size_local * V.dofmap.index_map_bs
+
+
+def cell_midpoints(domain) -> np.ndarray:
+    """Midpoints (N, 2) of this rank's cells (owned and ghost), local ordering."""
+    tdim = domain.topology.dim
+    cells = np.arange(num_local_cells(domain), dtype=np.int32)
+    return dmesh.compute_midpoints(domain, tdim, cells)[:, :2]

@@ -38,11 +38,11 @@
    2 step cuts, no viscoplastic continuation): on the coarse footing (phi = 30) 80
    iterations and 5 cuts move the collapse factor up by 0.25 %.
 
-   The solver scales gravity and every traction by the same load factor, so the
-   multiplier is proportional loading of everything: ramping a named load on
-   ponderable soil (gravity fixed, the load raised) is refused unless
-   ``proportional=True`` says that proportional loading is what is wanted (see
-   ``DEAD_LOAD_NOTE`` for the solver change a dead load would need).
+   Ramping a named load on ponderable soil holds gravity as a dead load when the
+   problem was built with that load as its probe (``build_problem(..., live_load=name)``):
+   gravity is applied first (main factor 0 -> 1) and the multiplier is the solver's
+   probe factor. Otherwise the multiplier scales gravity and every traction together,
+   which is refused unless ``proportional=True`` says that is what is wanted.
 
 3. Benchmarks (:func:`vertical_cut`, :func:`strip_footing`, :func:`refinement_study`,
    ``python -m model.limit_load study cut|footing``) on the meshes of
@@ -72,7 +72,7 @@ from mpi4py import MPI
 
 from . import fem_compat as fc
 from .material import MohrCoulomb
-from .solver import DirichletSpec, ElastoplasticSolver, NewtonSettings, SolveFailed
+from .solver import DirichletSpec, ElastoplasticSolver, NewtonSettings, ProbeLoad, SolveFailed
 
 CONDITIONS = ("fixed", "roller_x", "roller_y", "free")
 #: a bracket whose last converged state keeps this fraction of the initial secant
@@ -81,11 +81,9 @@ STIFF_WARNING = 0.1
 _COMPONENT = {"fixed": None, "roller_x": 0, "roller_y": 1}
 
 DEAD_LOAD_NOTE = (
-    "the solver multiplies gravity and every traction by one load factor; to ramp a load "
-    "with gravity held fixed it needs a second constant, e.g. ElastoplasticSolver(..., "
-    "dead_load_factor=...) and tractions=[(tags, t, 'live'|'dead')], with the residual "
-    "int sigma:eps(v) - lambda_live F_live - lambda_dead F_dead and ||F_ext|| in the "
-    "convergence test taken from both")
+    "the main load factor multiplies gravity and every traction; build the problem with "
+    "build_problem(..., live_load=name) to hold gravity as a dead load and ramp that load "
+    "alone (the solver's probe factor)")
 
 
 class ProblemDefinitionError(ValueError):
@@ -235,6 +233,7 @@ class LimitLoadProblem:
     conditions: dict        # facet tag -> resolved condition
     load_tags: dict         # load name -> facet tags carrying it
     unit_weight: float
+    live_load: str | None = None   # the load on the solver's probe factor (gravity dead)
 
 
 def limit_load_settings(**changes) -> NewtonSettings:
@@ -249,9 +248,11 @@ def limit_load_settings(**changes) -> NewtonSettings:
 
 def build_problem(path, conditions: Mapping, material: MohrCoulomb, *, loads: Mapping | None = None,
                   unit_weight: float = 1.0, degree: int = 2, settings: NewtonSettings | None = None,
-                  log=None, comm=MPI.COMM_WORLD) -> LimitLoadProblem:
+                  log=None, comm=MPI.COMM_WORLD, live_load: str | None = None,
+                  elastic_only: bool = False) -> LimitLoadProblem:
     """The plane-strain Mohr-Coulomb solver of the problem described by a ``.msh`` file
-    and a condition mapping (module docstring); validation comes first."""
+    and a condition mapping (module docstring); validation comes first. ``live_load``:
+    a load name put on the solver's probe factor (ramped alone, gravity held)."""
     if not isinstance(material, MohrCoulomb):
         raise ProblemDefinitionError(f"material must be a MohrCoulomb, got {type(material).__name__}")
     if isinstance(unit_weight, bool) or not isinstance(unit_weight, (int, float)) or not math.isfinite(unit_weight) \
@@ -268,13 +269,17 @@ def build_problem(path, conditions: Mapping, material: MohrCoulomb, *, loads: Ma
     dirichlet = [DirichletSpec(names[t] or f"group_{t}", _COMPONENT[c], facet_tags=(t,))
                  for t, c in sorted(resolved.items()) if c in _COMPONENT]
     load_tags = {name: tuple(t for t, c in sorted(resolved.items()) if c == ("traction", name)) for name in loads}
-    tractions = [(load_tags[name], loads[name]) for name in loads]
+    if live_load is not None and live_load not in loads:
+        raise LoadDefinitionError(f"live_load {live_load!r} is not among the loads ({', '.join(map(repr, loads))})")
+    tractions = [(load_tags[name], loads[name]) for name in loads if name != live_load]
+    probe = ProbeLoad(tractions=[(load_tags[live_load], loads[live_load])]) if live_load is not None else None
     domain, cell_tags, facet_tags = fc.mesh_from_msh(pathlib.Path(path), comm)
     solver = ElastoplasticSolver(domain, facet_tags, material, dirichlet, unit_weight=float(unit_weight),
                                  degree=degree, settings=settings or limit_load_settings(), log=log,
-                                 tractions=tractions)
+                                 tractions=tractions, gravity=unit_weight != 0, probe=probe,
+                                 elastic_only=elastic_only)
     return LimitLoadProblem(solver, domain, cell_tags, facet_tags, pathlib.Path(path), names, resolved,
-                            load_tags, float(unit_weight))
+                            load_tags, float(unit_weight), live_load)
 
 
 # -------------------------------------------------------------- displacement
@@ -350,8 +355,11 @@ def ramp_to_collapse(problem: LimitLoadProblem, load: str = "gravity", *, initia
                                   f"({', '.join(map(repr, problem.load_tags)) or 'none'})")
     if load == "gravity" and problem.unit_weight == 0:
         raise LoadDefinitionError("load 'gravity' with unit_weight = 0: nothing to ramp")
-    others = [n for n in problem.load_tags if n != load]
-    if load != "gravity" and problem.unit_weight:
+    factor = "probe" if load == problem.live_load and load is not None else "main"
+    if factor == "main" and problem.live_load is not None:
+        raise LoadDefinitionError(f"load {load!r}: this problem ramps {problem.live_load!r} (its live load)")
+    others = [n for n in problem.load_tags if n != load and n != problem.live_load]
+    if load != "gravity" and problem.unit_weight and factor == "main":
         others.append("gravity")
     if others and not proportional:
         raise LoadDefinitionError(f"ramping {load!r} also scales {', '.join(map(repr, others))}: {DEAD_LOAD_NOTE}; "
@@ -363,7 +371,13 @@ def ramp_to_collapse(problem: LimitLoadProblem, load: str = "gravity", *, initia
     monitor = monitor or max_displacement
     log = log or (lambda line: None)
     t0 = time.perf_counter()
-    lower = float(solver.reached_load_factor)
+    if factor == "probe" and solver.reached_load_factor < 1.0:
+        solver.solve(1, target=1.0)   # the dead loads first (gravity, other tractions); raises if they fail
+        log(f"dead loads applied (load factor {solver.reached_load_factor:.6g}); ramping {load!r}")
+
+    def reached_now():
+        return solver.reached_probe_factor if factor == "probe" else solver.reached_load_factor
+    lower = float(reached_now())
     failures = []     # (aim, start): Newton failed at aim from the converged state at start
     successes = []    # (reached, start) of the trials that converged
     notes, history = [], []
@@ -399,7 +413,7 @@ def ramp_to_collapse(problem: LimitLoadProblem, load: str = "gravity", *, initia
         t_trial = time.perf_counter()
         ok = True
         try:
-            reached = solver.solve(1, target=target)
+            reached = solver.solve(1, target=target, load=factor)
         except SolveFailed as exc:
             ok, reached = False, exc.load_factor_reached
         records = solver.steps[first_record:]

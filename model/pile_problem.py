@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from meshes.pile import AXIS, MeshParameterError, PileMeshSpec, base_tags
+import math
+import pathlib
+
+from meshes.pile import AXIS, SEGMENT_TAG0, MeshParameterError, PileMeshSpec, base_tags
 
 from .material import MaterialParameterError, MohrCoulomb
 from .scene import SceneError
@@ -24,6 +27,8 @@ from .solver import DirichletSpec, NewtonSettings
 
 @dataclasses.dataclass(frozen=True)
 class PileProblem:
+    """Everything a pile run needs, checked before meshing. ``effects`` are the scene's;
+    ``probe`` / ``basal_segment`` the resolved experiment loads (or None)."""
     mesh_spec: PileMeshSpec
     material: MohrCoulomb
     supports: tuple
@@ -31,6 +36,17 @@ class PileProblem:
     degree: int
     steps: int
     unit_weight: float
+    effects: tuple = ("gravity", "plasticity")
+    probe: dict | None = None
+    basal_segment: dict | None = None
+
+    @property
+    def plastic(self) -> bool:
+        return "plasticity" in self.effects
+
+    @property
+    def gravity(self) -> bool:
+        return "gravity" in self.effects
 
     @property
     def height(self) -> float:
@@ -58,9 +74,17 @@ def material_from_scene(scene: dict) -> MohrCoulomb:
         raise SceneError(f"material: {exc}") from None
 
 
-def supports_for(spec: PileMeshSpec, condition: str) -> tuple:
+def supports_for(spec: PileMeshSpec, condition: str, loaded_segment: int | None = None) -> tuple:
+    """Supports of the pile; a ``loaded_segment`` gets its own support named "segment"
+    (the same condition as the base), so that it can be released after gravity."""
     base = tuple(base_tags(spec))
-    supports = [DirichletSpec("base", None if condition == "rough" else 1, facet_tags=base)]
+    component = None if condition == "rough" else 1
+    if loaded_segment is not None:
+        seg = SEGMENT_TAG0 + loaded_segment
+        supports = [DirichletSpec("base", component, facet_tags=tuple(t for t in base if t != seg)),
+                    DirichletSpec("segment", component, facet_tags=(seg,))]
+    else:
+        supports = [DirichletSpec("base", component, facet_tags=base)]
     if spec.half:
         supports.append(DirichletSpec("axis", 0, facet_tags=(AXIS,)))
     elif condition == "frictionless":
@@ -68,13 +92,53 @@ def supports_for(spec: PileMeshSpec, condition: str) -> tuple:
     return tuple(supports)
 
 
+def newton_from_scene(scene: dict) -> NewtonSettings:
+    s = scene["solver"]
+    return NewtonSettings(rtol=s["rtol"], atol=s["atol"], max_iterations=s["max_iterations"],
+                          max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"])
+
+
+def segment_direction(scene: dict) -> tuple[float, float]:
+    """Unit direction (FE frame, y up) of the basal-segment force.
+
+    "vertical": (0, 1). "yield": up along the near-vertical slip family of the analytic
+    wedge at this slope (the passive root below repose, which the FE selects; vertical at
+    repose). Its tilt t > 0 means the line's lower end is further from the axis, so going
+    up it moves toward the axis: (-sign(x_segment) sin t, cos t)."""
+    if scene["basal_segment"]["direction"] == "vertical":
+        return (0.0, 1.0)
+    from . import wedge_theory
+    g, m = scene["geometry"], scene["material"]
+    tilt = math.radians(wedge_theory.yield_tilt_deg(g["slope_deg"], m["friction_deg"], root="passive"))
+    spec = mesh_spec_from_scene(scene)
+    lo, hi = segment_span(spec, scene["basal_segment"]["segment"])
+    side = math.copysign(1.0, lo + hi) if lo + hi != 0 else 0.0
+    return (-side * math.sin(tilt), math.cos(tilt))
+
+
+def segment_span(spec: PileMeshSpec, index: int) -> tuple[float, float]:
+    """x-range of base segment ``index`` (meshes/pile.py numbering, increasing x)."""
+    start = 0.0 if spec.half else -spec.half_width
+    width = spec.base_length / spec.base_segments
+    return start + index * width, start + (index + 1) * width
+
+
 def problem_from_scene(scene: dict) -> PileProblem:
     """Build and validate everything a run needs, before any meshing (raises SceneError)."""
+    if "domain" in scene:
+        raise SceneError("a domain.msh scene is not a pile: use model.general_problem")
     spec = mesh_spec_from_scene(scene)
-    s = scene["solver"]
-    newton = NewtonSettings(rtol=s["rtol"], atol=s["atol"], max_iterations=s["max_iterations"],
-                            max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"])
+    try:
+        wedge_direction = segment_direction(scene) if "basal_segment" in scene else None
+    except ValueError as exc:  # e.g. the slope steeper than the friction angle
+        raise SceneError(f"basal_segment.direction: {exc}") from None
+    basal = None
+    if "basal_segment" in scene:
+        basal = {**scene["basal_segment"], "direction_vector": wedge_direction,
+                 "span": segment_span(spec, scene["basal_segment"]["segment"])}
+    loaded = scene["basal_segment"]["segment"] if "basal_segment" in scene else None
     return PileProblem(mesh_spec=spec, material=material_from_scene(scene),
-                       supports=supports_for(spec, scene["base"]["condition"]), newton=newton,
-                       degree=s["degree"], steps=scene["loading"]["steps"],
-                       unit_weight=scene["loading"]["unit_weight"])
+                       supports=supports_for(spec, scene["base"]["condition"], loaded), newton=newton_from_scene(scene),
+                       degree=scene["solver"]["degree"], steps=scene["loading"]["steps"],
+                       unit_weight=scene["loading"]["unit_weight"], effects=tuple(scene["effects"]),
+                       probe=scene.get("probe"), basal_segment=basal)

@@ -28,13 +28,16 @@ import time
 import uuid
 
 import numpy as np
+import ufl
 from mpi4py import MPI
 
-from meshes.pile import pile_msh_path
+from meshes.pile import SEGMENT_TAG0, pile_msh_path
 
 from . import fem_compat as fc
+from . import states
 from .pile_problem import problem_from_scene
-from .solver import ElastoplasticSolver, SolveFailed
+from .scene import SceneError
+from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -125,21 +128,121 @@ def _finite_or_raise(name, array):
         raise FloatingPointError(f"non-finite values in {name}; refusing to write them")
 
 
-def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
-              comm=MPI.COMM_WORLD) -> dict:
-    """Mesh and solve a validated scene; write its outputs; return the summary.
-
-    The summary has ``converged`` False (and the last converged state is written) when
-    the solve stopped early."""
-    t_start = time.perf_counter()
-    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
-    problem = problem_from_scene(scene)  # validates everything before meshing
-    lines = []
-
+def _say_to(lines, log, comm):
     def say(line):
         lines.append(line)
         if log is not None and comm.rank == 0:
             log(line)
+    return say
+
+
+def _experiment_load(problem, scene, domain, facet_tags):
+    """The probe of a pile experiment as a solver ProbeLoad plus its monitor form.
+
+    Basal segment: a uniform traction F d / w on the segment (width w), so the total force
+    is F along d; monitor = mean of u . d over the segment. Body-force probe: a Gaussian
+    body force F d g(x) / int g dx, g = exp(-|x - x0|^2 / (2 r^2)) (normalised on the
+    domain, so the applied total is F even next to the surface); monitor = the g-weighted
+    mean of u . d. FE frame, y up; the monitor is the displacement along the force."""
+    if problem.basal_segment is not None:
+        seg = problem.basal_segment
+        tag = SEGMENT_TAG0 + seg["segment"]
+        direction = seg["direction_vector"]
+        lo, hi = seg["span"]
+        amplitude = seg["force"] / (hi - lo)
+        load = ProbeLoad(tractions=[((tag,), lambda x, n: ufl.as_vector([amplitude * direction[0],
+                                                                          amplitude * direction[1]]))])
+        ds = fc.measure_ds(domain, facet_tags, quadrature_degree=4)
+        return load, {"kind": "basal_segment", "tag": tag, "direction": direction, "force": seg["force"],
+                      "steps": seg["steps"], "span": (lo, hi),
+                      "measure": lambda u: ufl.dot(u, ufl.as_vector(direction)) / (hi - lo) * ds(tag)}
+    probe = problem.probe
+    height = problem.height
+    angle = math.radians(probe["direction_deg"])
+    direction = (math.cos(angle), math.sin(angle))
+    x0 = (probe["x"] * height, probe["y"] * height)
+    radius = probe["radius"] * height
+    x = ufl.SpatialCoordinate(domain)
+    gauss = ufl.exp(-((x[0] - x0[0]) ** 2 + (x[1] - x0[1]) ** 2) / (2.0 * radius ** 2))
+    dx = fc.measure_dx(domain, 6)
+    mass = fc.assemble_scalar(fc.compile_form(gauss * dx), domain.comm)
+    if mass <= 1e-14 * radius ** 2:
+        raise SceneError(f"probe at ({probe['x']}, {probe['y']}) H: its body force lies outside the pile")
+    amplitude = probe["force"] / mass
+    load = ProbeLoad(body_force=lambda x: amplitude * ufl.exp(-((x[0] - x0[0]) ** 2 + (x[1] - x0[1]) ** 2)
+                                                               / (2.0 * radius ** 2)) * ufl.as_vector(direction))
+    return load, {"kind": "body_force_probe", "direction": direction, "force": probe["force"],
+                  "steps": probe["steps"], "centre": x0, "radius": radius,
+                  "measure": lambda u: gauss * ufl.dot(u, ufl.as_vector(direction)) / mass * dx}
+
+
+def _experiment_phase(solver, experiment, say):
+    """Ramp the probe factor 0 -> 1 in ``steps`` increments (force control), recording
+    the force-displacement curve (force along d, mean displacement along d, measured from
+    the gravity state). Stops at the first increment that cannot be held."""
+    if experiment["kind"] == "basal_segment":
+        reaction = solver.release_support("segment")
+        experiment["gravity_reaction"] = [float(r) for r in reaction]
+    monitor = fc.compile_form(experiment.pop("measure")(solver.u))
+    u0 = fc.assemble_scalar(monitor, solver.comm)
+    curve, held, failure = [[0.0, 0.0]], True, None
+    steps = experiment["steps"]
+    for k in range(1, steps + 1):
+        try:
+            solver.solve(1, target=k / steps, load="probe")
+        except SolveFailed as exc:
+            held, failure = False, exc
+            say(f"experiment: the force cannot be held beyond {exc.load_factor_reached * experiment['force']:.4g} "
+                f"({exc})")
+            break
+        curve.append([solver.reached_probe_factor * experiment["force"],
+                      fc.assemble_scalar(monitor, solver.comm) - u0])
+    forces, moves = np.array(curve).T
+    secant = [float(f / m) if m != 0 else None for f, m in zip(forces[1:], moves[1:])]
+    experiment.update({"curve_force_displacement": curve, "held": held,
+                       "force_held": float(forces[-1]),
+                       "failure": None if failure is None else str(failure),
+                       "secant_stiffness": secant,
+                       "plastic_fraction_after": float(solver._global_mean(solver.plastic_n))})
+    experiment["direction"] = list(experiment["direction"])
+    return experiment
+
+
+def _equilibrium(solver, half):
+    """Vertical force balance of the final state: support reactions + every external
+    force (gravity, probe, released reactions) = 0, relative to the weight."""
+    support_y = [dofs for comp, spec, dofs in solver.dirichlet_dofs if comp == 1]
+    reaction = solver.base_reaction(np.concatenate(support_y)) if support_y else 0.0
+    external = solver.external_force_y()
+    weight = solver.weight()
+    factor = 2.0 if half else 1.0
+    scale = abs(weight) if weight else max(abs(external), 1e-300)
+    return {"weight": factor * weight, "base_reaction_y": factor * reaction,
+            "external_force_y": factor * external,
+            "relative_error": abs(reaction + external) / scale}
+
+
+def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
+              comm=MPI.COMM_WORLD, state_dir=None) -> dict:
+    """Mesh and solve a validated scene; write its outputs; return the summary.
+
+    Only what the scene declares is built: no return map without ``plasticity`` (one
+    linear solve), no gravity form without ``gravity``, a probe form only for an
+    experiment, no XDMF / stress_qp / wedge analysis unless ``outputs`` asks. An
+    experiment (probe or basal segment) starts from the stored gravity state
+    (``model.states``), computing and storing it once when missing. The summary has
+    ``converged`` False (and the last converged state is written) when a solve stopped."""
+    if "domain" in scene:
+        from .general_problem import run_general
+        return run_general(scene, out_dir, log=log, comm=comm)
+    t_start = time.perf_counter()
+    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
+    problem = problem_from_scene(scene)  # validates everything before meshing
+    start_scene = states.resolve_start_from(scene)
+    experiment_declared = problem.probe is not None or problem.basal_segment is not None
+    use_state = experiment_declared or start_scene is not None
+    lines = []
+    say = _say_to(lines, log, comm)
 
     t_mesh = time.perf_counter()
     msh = pile_msh_path(problem.mesh_spec) if comm.rank == 0 else None
@@ -147,65 +250,91 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     domain, _, facet_tags = fc.mesh_from_msh(msh, comm)
     t_mesh = time.perf_counter() - t_mesh
 
+    probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
+                              else (None, None))
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  unit_weight=problem.unit_weight, degree=problem.degree,
-                                 settings=problem.newton, log=say)
+                                 settings=problem.newton, log=say, elastic_only=not problem.plastic,
+                                 gravity=problem.gravity, probe=probe_load)
     sizes = solver.mesh_sizes()
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
-        f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s)")
+        f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
+        f"effects {', '.join(problem.effects)}")
     converged, failure = True, None
-    try:
-        solver.solve(problem.steps, progress=progress)
-    except SolveFailed as exc:
-        converged, failure = False, exc
-        say(f"STOPPED: {exc}")
+    gravity_state = {"source": "solved"}
+    key = states.state_key(start_scene or scene, comm.size) if use_state else None
+    stored = states.load(key, comm, state_dir) if use_state else None
+    if stored is not None:
+        solver.load_state(stored)
+        gravity_state = {"source": "stored", "key": key,
+                         "from_scene": (start_scene or scene)["name"]}
+        say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
+    else:
+        # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
+        steps = problem.steps if problem.plastic else 1
+        try:
+            solver.solve(steps, progress=progress)
+        except SolveFailed as exc:
+            converged, failure = False, exc
+            say(f"STOPPED: {exc}")
+        if use_state and converged:
+            states.save(key, solver.state(), comm, state_dir)
+            gravity_state = {"source": "solved and stored", "key": key}
+    if converged and experiment is not None:
+        experiment = _experiment_phase(solver, experiment, say)
 
-    base_dofs_y = [dofs for comp, spec, dofs in solver.dirichlet_dofs
-                   if comp == 1 and spec.name == "base"]
-    reaction = solver.base_reaction(np.concatenate(base_dofs_y)) if base_dofs_y else float("nan")
-    weight = solver.weight()
-    data = gather_quadrature_data(solver, problem.mesh_spec.half)
+    equilibrium = _equilibrium(solver, problem.mesh_spec.half)
+    outputs = scene["outputs"]
+    want_wedge = outputs["wedge"] and problem.plastic and experiment is None
+    data = gather_quadrature_data(solver, problem.mesh_spec.half) if (outputs["stress_qp"] or want_wedge) else None
     summary = None
     if comm.rank == 0:
-        _finite_or_raise("stress", data["stress"])
-        plastic_fraction = float(np.sum(data["weight"] * data["plastic"]) / np.sum(data["weight"]))
-        # the half pile carries half of the weight
-        factor = 2.0 if problem.mesh_spec.half else 1.0
+        if data is not None:
+            _finite_or_raise("stress", data["stress"])
+            plastic_fraction = float(np.sum(data["weight"] * data["plastic"]) / np.sum(data["weight"]))
+        else:
+            plastic_fraction = float(solver._global_mean(solver.plastic_n))
         summary = {
             "scene": scene["name"],
             "parameters": {k: v for k, v in scene.items() if k != "source"},
             "scene_file": scene.get("source"),
+            "effects": list(problem.effects),
             "converged": converged,
             "load_factor_reached": float(solver.reached_load_factor),
+            "first_yield_load_factor": solver.first_yield_load_factor,
             "failure": None if failure is None else {
                 "message": str(failure), "load_factor_reached": failure.load_factor_reached,
                 "residual_stalled_at": failure.residual_stalled_at},
+            "gravity_state": gravity_state,
             "steps": [vars(s) for s in solver.steps],
             "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
             "timing_s": {**solver.timings.as_dict(), "meshing": t_mesh},
+            "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms,
+                     "return_map": problem.plastic, "half_domain": problem.mesh_spec.half},
             "mesh": sizes,
             "plastic_fraction": plastic_fraction,
-            "equilibrium": {
-                "weight": factor * weight,
-                "base_reaction_y": factor * reaction,
-                "relative_error": abs(reaction - weight) / abs(weight) if weight else None,
-            },
+            "equilibrium": equilibrium,
             "versions": fc.versions(),
-            "wedge": _wedge_check(scene, data, converged),
+            "experiment": experiment,
+            "wedge": (_wedge_check(scene, data, converged) if want_wedge else
+                      {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
         }
+    written = []
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
     if comm.rank == 0:
         tmp.mkdir()
     comm.barrier()
     try:
-        if scene["outputs"]["fields"]:
+        if outputs["fields"]:
             write_fields(tmp / "fields.xdmf", solver)
         if comm.rank == 0:
             summary["timing_s"]["run_total"] = time.perf_counter() - t_start
-            if scene["outputs"]["stress_qp"]:
+            if outputs["stress_qp"]:
                 np.savez(tmp / "stress_qp.npz", x=data["x"], stress=data["stress"], plastic=data["plastic"],
                          weight=data["weight"])
+            written = sorted(p.name for p in tmp.iterdir()) + ["log.txt", "summary.json"]
+            summary["files"] = sorted(written)
             (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
             (tmp / "log.txt").write_text("\n".join(lines) + "\n")
             _replace_dir(tmp, out_dir)

@@ -31,7 +31,50 @@ base.condition             rough (u = 0 on the base) | frictionless (u_y = 0 on 
 base.segments              split the base into this many tagged segments (0: one base)
 outputs.fields             write XDMF fields for ParaView
 outputs.stress_qp          write stress_qp.npz (stresses at every quadrature point)
+outputs.wedge              run the scaling-form wedge checks on the final state (piles, c = 0)
 =========================  ===================================================================
+
+Effects (top-level ``effects = [...]``, default ``["gravity", "plasticity"]``): what the
+scene simulates; the runner builds only the forms, state and outputs they imply.
+
+=====================  ==========================================================================
+gravity                the body force (0, -rho g), ramped by the main load factor
+plasticity             the Mohr-Coulomb return map; without it the body is linear elastic
+                       (no return map is ever called, and the gravity load is one linear solve)
+body_force_probe       a localized body force added after gravity ([probe] section)
+basal_segment_load     a force on one base segment, force controlled, after gravity
+                       ([basal_segment] section; needs base.segments >= 1)
+construction           how gravity is applied ([construction]: mode = "switch-on")
+=====================  ==========================================================================
+
+Optional sections (allowed only with their effect or mode):
+
+=========================  ===================================================================
+probe.x, probe.y           centre of the probe (FE frame, units of H; axis x = 0, base y = 0)
+probe.radius               Gaussian radius of the probe's body force (units of H)
+probe.force                total probe force (units of rho g H^2 per unit thickness)
+probe.direction_deg        direction of the force, from +x counterclockwise (90: upward)
+probe.steps                probe increments
+basal_segment.segment      which segment (0-based, increasing x) carries the force
+basal_segment.force        total force on the segment (units of rho g H^2 per unit thickness)
+basal_segment.direction    "vertical" (upward) or "yield" (along the analytic wedge's near-vertical
+                           slip direction at the slope, below repose; see wedge_theory)
+basal_segment.steps        force increments
+start_from.scene           start from the stored converged gravity state of this scene
+start_from.set             its overrides (list of "section.key=value")
+construction.mode          "switch-on" (all gravity at once, in loading.steps increments)
+domain.msh                 a gmsh .msh file with physical groups (instead of a pile)
+boundaries.<group>         fixed | roller_x | roller_y | free | traction:<load name>
+loads.<name>.pressure      normal pressure on the groups naming the load (compression > 0)
+loads.<name>.traction      [tx, ty] traction (FE frame)
+loading.mode               "steps" (ramp to loading.target) or "ramp-to-collapse"
+loading.collapse_load      what ramp-to-collapse raises: "gravity" or a load name
+loading.collapse_rtol      relative width of the collapse bracket
+=========================  ===================================================================
+
+A pile is computed on the half domain x >= 0 whenever geometry, loads and supports are
+symmetric: ``geometry.half`` defaults to true, becomes false by itself for an asymmetric
+probe or basal segment, and ``half = true`` with an asymmetric load is refused.
 """
 from __future__ import annotations
 
@@ -91,8 +134,44 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     "outputs": {
         "fields": (bool, None, "true or false"),
         "stress_qp": (bool, None, "true or false"),
+        "wedge": (bool, None, "true or false"),
+    },
+    # optional sections: present only when declared (with their effect)
+    "probe": {
+        "x": (float, lambda x: -10 <= x <= 10, "a coordinate in [-10, 10] (units of H)"),
+        "y": (float, lambda x: 0 <= x <= 10, "a height in [0, 10] (units of H)"),
+        "radius": (float, lambda x: 1e-4 <= x <= 1, "in [1e-4, 1] (units of H)"),
+        "force": (float, lambda x: _finite(x) and x != 0, "a finite, non-zero force"),
+        "direction_deg": (float, lambda x: -360 <= x <= 360, "an angle in [-360, 360] degrees"),
+        "steps": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
+    },
+    "basal_segment": {
+        "segment": (int, lambda x: 0 <= x <= 1000, "an integer >= 0 (segment index)"),
+        "force": (float, lambda x: _finite(x) and x > 0, "a positive finite force"),
+        "direction": (str, lambda x: x in ("vertical", "yield"), "vertical or yield"),
+        "steps": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
+    },
+    "start_from": {
+        "scene": (str, lambda x: len(x) > 0, "a scene name or path"),
+        "set": (list, lambda x: all(isinstance(i, str) for i in x), "a list of \"section.key=value\" strings"),
+    },
+    "construction": {
+        "mode": (str, lambda x: x in ("switch-on",), "switch-on"),
+    },
+    "domain": {
+        "msh": (str, lambda x: x.endswith(".msh"), "a path to a gmsh .msh file"),
     },
 }
+
+EFFECTS = ("gravity", "plasticity", "body_force_probe", "basal_segment_load", "construction")
+DEFAULT_EFFECTS = ["gravity", "plasticity"]
+#: optional section -> the effect it belongs to
+SECTION_EFFECT = {"probe": "body_force_probe", "basal_segment": "basal_segment_load",
+                  "construction": "construction"}
+PROBE_DEFAULTS = {"radius": 0.02, "direction_deg": 90.0, "steps": 4}
+BASAL_DEFAULTS = {"direction": "vertical", "steps": 8}
+LOADING_MODES = ("steps", "ramp-to-collapse")
+BOUNDARY_CONDITIONS = ("fixed", "roller_x", "roller_y", "free")
 
 DEFAULTS = {
     "geometry": {"slope_deg": 20.0, "height": 1.0, "half": True},
@@ -102,10 +181,22 @@ DEFAULTS = {
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
                "linear_solver": "mumps"},
     "base": {"condition": "rough", "segments": 0},
-    "outputs": {"fields": True, "stress_qp": True},
+    "outputs": {"fields": True, "stress_qp": True, "wedge": True},
 }
 
+# loading keys beyond the table (mode and collapse search), checked in _loading_checks
+LOADING_EXTRA = {
+    "mode": (str, lambda x: x in LOADING_MODES, "steps or ramp-to-collapse"),
+    "collapse_load": (str, lambda x: len(x) > 0, "gravity or a load name"),
+    "collapse_rtol": (float, lambda x: 1e-4 <= x < 0.5, "in [1e-4, 0.5)"),
+    "initial_factor": (float, lambda x: x > 0 and _finite(x), "positive and finite"),
+    "target": (float, lambda x: x > 0 and _finite(x), "positive and finite"),
+}
+SCHEMA["loading"].update(LOADING_EXTRA)
+OPTIONAL_SECTIONS = ("probe", "basal_segment", "start_from", "construction", "domain")
+
 TOP_LEVEL = {"name": str, "description": str}
+FREE_SECTIONS = ("effects", "boundaries", "loads")  # checked by their own functions
 
 
 def scene_path(name_or_path: str) -> pathlib.Path:
@@ -159,10 +250,67 @@ def parse_override(text: str) -> tuple[str, str, object]:
     return section, key, value
 
 
+def _effects(value) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(e, str) for e in value):
+        raise SceneError(f"effects = {value!r}: must be a list of effect names ({', '.join(EFFECTS)})")
+    for effect in value:
+        if effect not in EFFECTS:
+            raise SceneError(f"effects: unknown effect {effect!r} (known: {', '.join(EFFECTS)})")
+    if len(set(value)) != len(value):
+        raise SceneError(f"effects = {value!r}: an effect is listed twice")
+    return [e for e in EFFECTS if e in value]  # canonical order: equal scenes, equal keys
+
+
+def _boundaries(value) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError("boundaries must be a table [boundaries] of group = condition")
+    out = {}
+    for group, condition in value.items():
+        key = f"boundaries.{group}"
+        if not isinstance(condition, str):
+            raise SceneError(f"{key} = {condition!r}: wrong type {type(condition).__name__}, expected str")
+        if condition not in BOUNDARY_CONDITIONS and not (condition.startswith("traction:") and len(condition) > 9):
+            raise SceneError(f"{key} = {condition!r}: must be one of {', '.join(BOUNDARY_CONDITIONS)} "
+                             "or traction:<load name>")
+        out[group] = condition
+    return out
+
+
+def _loads(value) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError("loads must be tables [loads.<name>] with pressure = p or traction = [tx, ty]")
+    out = {}
+    for name, load in value.items():
+        key = f"loads.{name}"
+        if not isinstance(load, dict) or len(load) != 1 or next(iter(load)) not in ("pressure", "traction"):
+            raise SceneError(f"{key}: must hold exactly one of pressure = p or traction = [tx, ty]")
+        kind, amount = next(iter(load.items()))
+        if kind == "pressure":
+            amount = _coerce(f"{key}.pressure", amount, float)
+        else:
+            if (not isinstance(amount, list) or len(amount) != 2
+                    or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in amount)):
+                raise SceneError(f"{key}.traction = {amount!r}: must be a list of two numbers [tx, ty]")
+            amount = [_coerce(f"{key}.traction", float(a), float) for a in amount]
+        out[name] = {kind: amount}
+    return out
+
+
 def validate(data: dict) -> dict:
     """Check every section, key, type and range; return the scene with defaults filled."""
     scene = copy.deepcopy(DEFAULTS)
+    scene["effects"] = list(DEFAULT_EFFECTS)
+    explicit = {top: set(value) for top, value in data.items() if isinstance(value, dict)}
     for top, value in data.items():
+        if top == "effects":
+            scene["effects"] = _effects(value)
+            continue
+        if top == "boundaries":
+            scene["boundaries"] = _boundaries(value)
+            continue
+        if top == "loads":
+            scene["loads"] = _loads(value)
+            continue
         if top in TOP_LEVEL:
             scene[top] = _coerce(top, value, TOP_LEVEL[top])
             name = scene[top]
@@ -176,6 +324,8 @@ def validate(data: dict) -> dict:
             raise SceneError(f"unknown section or key {top!r} (known sections: {', '.join(SCHEMA)})")
         if not isinstance(value, dict):
             raise SceneError(f"{top} must be a table [{top}]")
+        if top in OPTIONAL_SECTIONS:
+            scene[top] = copy.deepcopy({"probe": PROBE_DEFAULTS, "basal_segment": BASAL_DEFAULTS}.get(top, {}))
         for key, item in value.items():
             full = f"{top}.{key}"
             if key not in SCHEMA[top]:
@@ -186,7 +336,98 @@ def validate(data: dict) -> dict:
                 raise SceneError(f"{full} = {item!r}: must be {requirement}")
             scene[top][key] = item
     _cross_checks(scene)
+    _effect_checks(scene, explicit)
     return scene
+
+
+def probe_is_symmetric(probe: dict) -> bool:
+    """A probe on the axis pushing along it is mirror symmetric."""
+    return probe["x"] == 0.0 and math.isclose(math.sin(math.radians(probe["direction_deg"])) ** 2, 1.0)
+
+
+def _effect_checks(scene: dict, explicit: dict) -> None:
+    """Effects, their sections, the domain kind, loading mode and the half domain."""
+    effects = scene["effects"]
+    for section, effect in SECTION_EFFECT.items():
+        if section in scene and effect not in effects:
+            raise SceneError(f"[{section}] is given but effects does not list {effect!r}")
+        if effect in effects and section not in scene and section != "construction":
+            raise SceneError(f"effects lists {effect!r}: the scene needs a [{section}] section")
+    for section, required in (("probe", ("x", "y", "force")), ("basal_segment", ("segment", "force"))):
+        for key in required:
+            if section in scene and key not in scene[section]:
+                raise SceneError(f"{section}.{key} is required")
+    if "start_from" in scene and "scene" not in scene["start_from"]:
+        raise SceneError("start_from.scene is required")
+    loads = scene.get("loads", {})
+    general = "domain" in scene
+    if general:
+        if "msh" not in scene["domain"]:
+            raise SceneError("domain.msh is required")
+        for section in ("geometry", "mesh", "base"):
+            if explicit.get(section):
+                raise SceneError(f"[{section}] describes a pile; with domain.msh the geometry comes from the file "
+                                 "(remove the section)")
+        for effect in ("basal_segment_load", "body_force_probe"):
+            if effect in effects:
+                raise SceneError(f"effects: {effect!r} is a pile experiment; not available with domain.msh")
+        if "start_from" in scene:
+            raise SceneError("start_from works with piles only (domain.msh given)")
+        if "boundaries" not in scene:
+            raise SceneError("domain.msh needs a [boundaries] table mapping groups to conditions")
+        named = {c.split(":", 1)[1] for c in scene["boundaries"].values() if c.startswith("traction:")}
+        missing = sorted(named - set(loads))
+        if missing:
+            raise SceneError(f"boundaries: traction {missing[0]!r} has no [loads.{missing[0]}] table")
+        unused = sorted(set(loads) - named)
+        if unused:
+            raise SceneError(f"loads.{unused[0]} is applied to no boundary group")
+    else:
+        for section in ("boundaries", "loads"):
+            if section in scene:
+                raise SceneError(f"[{section}] needs domain.msh (a pile has its own supports)")
+    if "gravity" not in effects and not loads and not ({"body_force_probe", "basal_segment_load"} & set(effects)):
+        raise SceneError("effects: without gravity there is no load (add gravity, a probe or loads)")
+    if "gravity" not in effects and ({"body_force_probe", "basal_segment_load"} & set(effects)):
+        raise SceneError("effects: the probe and basal-segment experiments load a pile under gravity; add gravity")
+    loading = scene["loading"]
+    mode = loading.get("mode", "steps")
+    if mode == "ramp-to-collapse":
+        if "plasticity" not in effects:
+            raise SceneError("loading.mode = 'ramp-to-collapse' needs the plasticity effect (an elastic body "
+                             "has no collapse load)")
+        target = loading.get("collapse_load", "gravity")
+        if target != "gravity" and target not in loads:
+            raise SceneError(f"loading.collapse_load = {target!r}: not 'gravity' nor a load of [loads]")
+        if target == "gravity" and "gravity" not in effects:
+            raise SceneError("loading.collapse_load = 'gravity' but effects does not list gravity")
+        if {"body_force_probe", "basal_segment_load"} & set(effects) or "start_from" in scene:
+            raise SceneError("loading.mode = 'ramp-to-collapse' ramps the main load; it cannot be combined with "
+                             "a probe, a basal segment or start_from")
+    else:
+        for key in ("collapse_load", "collapse_rtol", "initial_factor"):
+            if key in loading:
+                raise SceneError(f"loading.{key} is used only with loading.mode = 'ramp-to-collapse'")
+    if "basal_segment" in scene:
+        n = scene["base"]["segments"]
+        if n < 1:
+            raise SceneError("basal_segment_load needs base.segments >= 1 (the base split into segments)")
+        seg = scene["basal_segment"]["segment"]
+        if seg >= n:
+            raise SceneError(f"basal_segment.segment = {seg}: the base has {n} segments (0..{n - 1})")
+        if scene["basal_segment"]["direction"] == "yield" and scene["material"]["cohesion"] != 0:
+            raise SceneError("basal_segment.direction = 'yield' uses the cohesionless wedge theory (c = 0)")
+    if not general:
+        asymmetric = []
+        if "probe" in scene and not probe_is_symmetric(scene["probe"]):
+            asymmetric.append("the probe is off the axis or not along it")
+        if "basal_segment" in scene:
+            asymmetric.append("a single base segment is loaded")
+        if asymmetric:
+            if "half" in explicit.get("geometry", ()) and scene["geometry"]["half"]:
+                raise SceneError(f"geometry.half = true, but {asymmetric[0]}: the half pile would mirror the load "
+                                 "(set geometry.half = false, or leave it out)")
+            scene["geometry"]["half"] = False
 
 
 def _cross_checks(scene: dict) -> None:
@@ -194,7 +435,7 @@ def _cross_checks(scene: dict) -> None:
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")
-    if material["cohesion"] == 0 and geometry["slope_deg"] > material["friction_deg"] + 1e-12:
+    if "domain" not in scene and material["cohesion"] == 0 and geometry["slope_deg"] > material["friction_deg"] + 1e-12:
         raise SceneError(
             f"geometry.slope_deg = {geometry['slope_deg']!r} exceeds material.friction_deg = "
             f"{material['friction_deg']!r} with material.cohesion = 0: a cohesionless slope steeper than its "

@@ -67,6 +67,9 @@ class NewtonSettings:
     inviscid_attempt_from: float = 1e3   # from this beta on, try the inviscid problem after each stage
     inviscid_attempt_iterations: int = 15
     continuation_rtol: float = 1e-6
+    # c > 0, from the unloaded state: go straight to the first-yield load factor, computed
+    # from one linear elastic solve (no purely elastic load steps)
+    jump_to_first_yield: bool = True
 
 
 @dataclasses.dataclass
@@ -78,6 +81,7 @@ class StepRecord:
     converged: bool
     reason: str = ""
     stages: list = dataclasses.field(default_factory=list)
+    load: str = "main"   # which load factor the step ramped: "main" or "probe"
 
 
 @dataclasses.dataclass
@@ -89,6 +93,32 @@ class Timings:
 
     def as_dict(self):
         return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class Counters:
+    """What the solver actually computed: the evidence that an effect switched off
+    removes its work (tests read these, never timings)."""
+    return_map_points: int = 0      # quadrature points sent through the Mohr-Coulomb return map
+    residual_assemblies: int = 0
+    jacobian_assemblies: int = 0
+    linear_solves: int = 0
+
+    def as_dict(self):
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class ProbeLoad:
+    """A second, independently ramped load (the probe factor), added to a converged state:
+    surface tractions ``[(facet tags, t(x, n) -> ufl vector)]`` and/or a body force
+    ``b(x) -> ufl vector`` per unit volume. Both are in the FE frame (y up, tension
+    positive) and are multiplied by the probe factor."""
+    tractions: list = dataclasses.field(default_factory=list)
+    body_force: Callable | None = None
+
+    def __bool__(self):
+        return bool(self.tractions) or self.body_force is not None
 
 
 @dataclasses.dataclass
@@ -119,16 +149,26 @@ def quadrature_degree_for(displacement_degree: int) -> int:
 
 
 class ElastoplasticSolver:
-    """Incremental Mohr-Coulomb solve of a 2D body under gravity (load factor in [0, 1]).
+    """Incremental Mohr-Coulomb solve of a 2D body (plane strain, tension positive).
 
-    ``dirichlet``: homogeneous supports (``DirichletSpec``); ``tractions``: optional
-    ``[(facet tags, t(x, n) -> ufl vector)]`` surface loads, scaled by the load factor with
-    gravity; ``elastic_only`` skips the return map (linear elasticity, D = C)."""
+    Two load factors: the main one (``load_factor``, ramped by ``solve(steps, target)``)
+    scales gravity (``gravity=True``: body force (0, -unit_weight)) and the ``tractions``
+    ``[(facet tags, t(x, n) -> ufl vector)]``; the probe factor (``solve(..., load="probe")``)
+    scales the optional :class:`ProbeLoad`, applied on top of a converged main state with
+    the main factor held. A support can be released at a converged state
+    (:meth:`release_support`): its reaction becomes a fixed nodal load, so the state stays
+    in equilibrium and the released boundary can then be loaded by the probe.
+
+    Residual: R(u; v) = int sigma(u) : eps(v) dx - lambda F_main(v) - mu F_probe(v) - f_fixed . v.
+
+    ``elastic_only`` skips the return map (linear elasticity, D = C). Only the terms a
+    problem has are compiled and assembled: no body-force integral without gravity, no
+    probe form without a probe; ``counters`` records what was computed."""
 
     def __init__(self, domain, facet_tags, material: MohrCoulomb, dirichlet: list[DirichletSpec],
                  unit_weight: float = 1.0, degree: int = 2, settings: NewtonSettings | None = None,
                  log: Callable[[str], None] | None = None, elastic_only: bool = False,
-                 tractions: list | None = None):
+                 tractions: list | None = None, gravity: bool = True, probe: ProbeLoad | None = None):
         self.domain = domain
         self.comm = domain.comm
         self.material = material
@@ -137,12 +177,20 @@ class ElastoplasticSolver:
         self.elastic_only = elastic_only
         self.log = log or (lambda line: None)
         self.timings = Timings()
+        self.counters = Counters()
         self.steps: list[StepRecord] = []
         self.line_search_steps: list[float] = []
         self.viscous_ratio = None  # Duvaut-Lions beta during continuation (None: inviscid)
+        self.gravity = bool(gravity) and unit_weight != 0.0
+        self.probe = probe if probe else None
+        if not self.gravity and not tractions and self.probe is None:
+            raise ValueError("no load: gravity is off and there are no tractions and no probe")
         # c = 0 under gravity alone: the solution is homogeneous of degree 1 in the load
-        self.homogeneous = material.cohesion == 0.0 and not tractions
+        self.homogeneous = material.cohesion == 0.0 and not tractions and self.gravity
         self.reached_load_factor = 0.0
+        self.reached_probe_factor = 0.0
+        self.first_yield_load_factor = None
+        self._active = "main"
 
         self.V = fc.displacement_space(domain, degree)
         self.u = fc.new_function(self.V, "displacement")
@@ -174,21 +222,40 @@ class ElastoplasticSolver:
         v = ufl.TestFunction(self.V)
         du = ufl.TrialFunction(self.V)
         self.load_factor = fc.Constant(domain, PETSc.ScalarType(0.0))
-        self.unit_weight = float(unit_weight)
-        body_force = ufl.as_vector([0.0, -self.unit_weight])
+        self.probe_factor = fc.Constant(domain, PETSc.ScalarType(0.0))
+        self.unit_weight = float(unit_weight) if self.gravity else 0.0
         tangent = ufl.as_matrix([[self.tangent_function[4 * i + j] for j in range(4)] for i in range(4)])
         internal = ufl.dot(self.stress_function, _virtual_strain4(v)) * dx
-        external = ufl.dot(body_force, v) * dx
-        # surface tractions t(x) on tagged facets, scaled by the load factor like gravity
-        if tractions:
+        x, normal = ufl.SpatialCoordinate(domain), ufl.FacetNormal(domain)
+
+        def surface_terms(loads):
             ds = fc.measure_ds(domain, facet_tags, quadrature_degree=2 * degree + 2)
-            x, normal = ufl.SpatialCoordinate(domain), ufl.FacetNormal(domain)
-            for tags, traction in tractions:
-                for tag in tags:
-                    external = external + ufl.dot(traction(x, normal), v) * ds(int(tag))
-        self.form_residual = fc.compile_form(internal - self.load_factor * external)
+            return [ufl.dot(t(x, normal), v) * ds(int(tag)) for tags, t in loads for tag in tags]
+
+        main_terms = [ufl.dot(ufl.as_vector([0.0, -self.unit_weight]), v) * dx] if self.gravity else []
+        main_terms += surface_terms(tractions or [])
+        probe_terms = []
+        if self.probe is not None:
+            if self.probe.body_force is not None:
+                probe_terms.append(ufl.dot(self.probe.body_force(x), v) * dx)
+            probe_terms += surface_terms(self.probe.tractions)
+        #: the integrals of the residual, by name: what this problem assembles
+        self.residual_terms = ["internal"] + (["gravity"] if self.gravity else []) \
+            + [f"traction:{tag}" for tags, _ in (tractions or []) for tag in tags] \
+            + (["probe:body"] if self.probe is not None and self.probe.body_force is not None else []) \
+            + ([f"probe:traction:{tag}" for tags, _ in self.probe.tractions for tag in tags]
+               if self.probe is not None else [])
+        residual = internal
+        external = sum(main_terms[1:], main_terms[0]) if main_terms else None
+        external_probe = sum(probe_terms[1:], probe_terms[0]) if probe_terms else None
+        if external is not None:
+            residual = residual - self.load_factor * external
+        if external_probe is not None:
+            residual = residual - self.probe_factor * external_probe
+        self.form_residual = fc.compile_form(residual)
         self.form_internal = fc.compile_form(internal)
-        self.form_external_unit = fc.compile_form(external)
+        self.form_external_unit = fc.compile_form(external) if external is not None else None
+        self.form_external_probe = fc.compile_form(external_probe) if external_probe is not None else None
         self.form_jacobian = fc.compile_form(ufl.dot(_virtual_strain4(v), ufl.dot(tangent, _strain4(du))) * dx)
         self.form_area = fc.compile_form(1.0 * dx)
 
@@ -197,9 +264,33 @@ class ElastoplasticSolver:
         self.b = fc.create_vector(self.form_residual)
         self.du = self.A.createVecRight()
         self.ksp = self._make_ksp()
+        self.fixed_nodal_load = None   # reactions of released supports (PETSc Vec) or None
+        self._assemble_unit_loads()
+
+    def _assemble_unit_loads(self):
+        """F_main and F_probe per unit factor, Dirichlet rows zeroed (current supports)."""
         self.external_unit = fc.create_vector(self.form_residual)
-        fc.assemble_residual_into(self.external_unit, self.form_external_unit, self.form_jacobian, self.bcs)
+        self.external_probe_unit = fc.create_vector(self.form_residual)
+        for vec, form in ((self.external_unit, self.form_external_unit),
+                          (self.external_probe_unit, self.form_external_probe)):
+            if form is not None:
+                fc.assemble_residual_into(vec, form, self.form_jacobian, self.bcs)
         self.external_unit_norm = self.external_unit.norm()
+
+    def _factor(self, load: str):
+        return self.load_factor if load == "main" else self.probe_factor
+
+    def external_norm(self) -> float:
+        """||F_ext|| at the current factors: lambda F_main + mu F_probe + f_fixed."""
+        lam, mu = float(self.load_factor.value), float(self.probe_factor.value)
+        if mu == 0.0 and self.fixed_nodal_load is None:
+            return abs(lam) * self.external_unit_norm
+        total = self.external_unit.copy()
+        total.scale(lam)
+        total.axpy(mu, self.external_probe_unit)
+        if self.fixed_nodal_load is not None:
+            total.axpy(1.0, self.fixed_nodal_load)
+        return total.norm()
 
     # ------------------------------------------------------------------ set-up
     def _make_bcs(self, dirichlet, facet_tags):
@@ -256,6 +347,7 @@ class ElastoplasticSolver:
             stress, tangent = trial, np.broadcast_to(self.stiffness, shape + (4,))
             self._result = None
         else:
+            self.counters.return_map_points += trial.shape[0] * trial.shape[1]
             result = self.material.return_map(trial.reshape(-1, 4))
             stress = result.stress.reshape(shape)
             tangent = result.tangent.reshape(shape + (4,))
@@ -273,17 +365,22 @@ class ElastoplasticSolver:
     def _assemble_residual(self):
         t0 = time.perf_counter()
         fc.assemble_residual_into(self.b, self.form_residual, self.form_jacobian, self.bcs)
+        if self.fixed_nodal_load is not None:
+            self.b.axpy(-1.0, self.fixed_nodal_load)
+        self.counters.residual_assemblies += 1
         self.timings.assembly += time.perf_counter() - t0
         return self.b.norm()
 
     def _assemble_jacobian(self):
         t0 = time.perf_counter()
         fc.assemble_matrix_into(self.A, self.form_jacobian, self.bcs)
+        self.counters.jacobian_assemblies += 1
         self.timings.assembly += time.perf_counter() - t0
 
     def _solve_linear(self):
         t0 = time.perf_counter()
         self.b.scale(-1.0)
+        self.counters.linear_solves += 1
         self.ksp.setOperators(self.A)
         try:
             self.ksp.solve(self.b, self.du)
@@ -301,8 +398,8 @@ class ElastoplasticSolver:
         (``restart``) or from the current displacement (continuation stages)."""
         s = self.settings
         rtol = s.rtol if rtol is None else rtol
-        self.load_factor.value = load_factor
-        reference = abs(load_factor) * self.external_unit_norm
+        self._factor(self._active).value = load_factor
+        reference = self.external_norm()
         if restart:
             # iteration 0: u = u_n, so stress = stress_n; reuse the last converged tangent
             self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
@@ -409,19 +506,84 @@ class ElastoplasticSolver:
     def _restore(self, load_factor):
         """Back to the last converged state (displacement, stress, tangent, load)."""
         self.u.x.array[:] = self.u_saved
-        self.load_factor.value = load_factor
+        self._factor(self._active).value = load_factor
         self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
         self._scatter(self.stress_n, self.tangent_n)
 
-    def solve(self, steps: int, target: float = 1.0, progress: bool = False):
-        """Ramp the load factor from its current value to ``target`` in ``steps`` equal
-        increments, cutting a failing increment in half (up to ``max_step_cuts`` times).
+    def _elastic_to_first_yield(self, target: float) -> float:
+        """From the unloaded state with c > 0: the load factor of first yield, reached in
+        one step, so that no purely elastic load steps are taken.
 
-        Returns the reached load factor; raises ``SolveFailed`` (state kept at the last
-        converged load factor) when an increment cannot be completed."""
+        Under proportional loading an elastic stress is lambda sigma_1, and the yield
+        function f = g(sigma) - 2 c cos(phi), g = (s1 - s3) + (s1 + s3) sin(phi), is
+        homogeneous in g: first yield is at lambda_y = min 2 c cos(phi) / g(sigma_1) over
+        the points with g(sigma_1) > 0. One linear solve at ``target`` (the first Newton
+        iteration from u = 0, whose tangent is C) gives sigma_1; u is scaled to lambda_y,
+        the stress is re-evaluated through the return map (still elastic) and the step is
+        accepted on the same residual test as any other. Returns the factor reached."""
+        t0 = time.perf_counter()
+        factor = self._factor("main")
+        factor.value = target
+        self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
+        self._scatter(self.stress_n, self.tangent_n)
+        norm0 = self._assemble_residual()
+        self._assemble_jacobian()
+        if not self._solve_linear():
+            self._restore(0.0)
+            return 0.0
+        self.u.vector.axpy(1.0, self.du)
+        fc.update_ghosts(self.u)
+        stress_unit = (self._current_strain() @ self.stiffness.T).reshape(-1, 4) / target
+        two_c_cos = 2.0 * self.material.cohesion * math.cos(math.radians(self.material.friction_deg))
+        g_unit = self.material.yield_function(stress_unit) + two_c_cos
+        positive = g_unit > 0
+        local = float(np.min(two_c_cos / g_unit[positive])) if np.any(positive) else math.inf
+        first_yield = self.comm.allreduce(local, op=MPI.MIN)
+        self.first_yield_load_factor = first_yield
+        reach = min(first_yield, target)
+        self.u.x.array[:] *= reach / target
+        factor.value = reach
+        self.constitutive_update()
+        norm = self._assemble_residual()
+        ok = norm <= self.settings.atol + self.settings.rtol * self.external_norm()
+        record = StepRecord(reach, 1, [float(norm0), float(norm)], ok,
+                            "elastic up to the first yield" if ok else "elastic jump not in equilibrium")
+        self.steps.append(record)
+        self.timings.total += time.perf_counter() - t0
+        if not ok:
+            self._restore(0.0)
+            return 0.0
+        self._commit()
+        self.reached_load_factor = reach
+        self.log(f"elastic solve: first yield at load factor {first_yield:.6g}; jumped to {reach:.6g} "
+                 f"(|R| {norm:.3e})")
+        return reach
+
+    def solve(self, steps: int, target: float = 1.0, progress: bool = False, load: str = "main"):
+        """Ramp a load factor (``load``: "main" = gravity and tractions, "probe" = the
+        probe load with the main factor held) from its current value to ``target`` in
+        ``steps`` equal increments, cutting a failing increment in half (up to
+        ``max_step_cuts`` times). With c > 0, from the unloaded state, the main factor
+        first jumps to first yield (``_elastic_to_first_yield``).
+
+        Returns the reached factor; raises ``SolveFailed`` (state kept at the last
+        converged factor) when an increment cannot be completed."""
+        if load not in ("main", "probe"):
+            raise ValueError(f"load must be 'main' or 'probe', got {load!r}")
+        if load == "probe" and self.probe is None:
+            raise ValueError("this solver has no probe load")
+        self._active = load
+        label = "load factor" if load == "main" else "probe factor"
+        homogeneous = (self.homogeneous and load == "main" and self.fixed_nodal_load is None
+                       and float(self.probe_factor.value) == 0.0)
         t_start = time.perf_counter()
         self.u_saved = self.u.x.array.copy()
-        reached = self.reached_load_factor
+        reached = self.reached_load_factor if load == "main" else self.reached_probe_factor
+        if (load == "main" and reached == 0.0 and self.settings.jump_to_first_yield and not self.elastic_only
+                and self.material.cohesion > 0 and self.fixed_nodal_load is None
+                and float(self.probe_factor.value) == 0.0 and target > 0):
+            reached = self._elastic_to_first_yield(target)
+            self.u_saved = self.u.x.array.copy()
         nominal = (target - reached) / steps
         increment = nominal
         cuts = 0
@@ -433,33 +595,36 @@ class ElastoplasticSolver:
                 ok, iterations, norms, reason = False, 0, [], "continuation requested"
             else:
                 ok, iterations, norms, reason = self._newton(aim)
-            record = StepRecord(aim, iterations, [float(n) for n in norms], ok, reason)
+            record = StepRecord(aim, iterations, [float(n) for n in norms], ok, reason, load=load)
             rounds = 0
-            while (not ok and self.homogeneous and not direct and rounds < self.settings.max_step_cuts
+            while (not ok and homogeneous and not direct and rounds < self.settings.max_step_cuts
                    and reason.startswith("no convergence") and norms[-1] < 0.5 * norms[0]):
                 # homogeneous problem: a smaller increment is the same problem scaled, so a
                 # step cut cannot help; Newton continues from where it stopped while it progresses
                 rounds += 1
-                self.log(f"  load factor {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
+                self.log(f"  {label} {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
                          "homogeneous problem: Newton continues")
                 ok, more, more_norms, reason = self._newton(aim, restart=False)
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
-                record = StepRecord(aim, record.iterations + more, norms, ok, reason)
+                record = StepRecord(aim, record.iterations + more, norms, ok, reason, load=load)
             if not ok and self.settings.viscous_continuation in ("on-failure", "always"):
                 if not direct:
-                    self.log(f"  load factor {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
+                    self.log(f"  {label} {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
                 self._restore(reached)
                 ok, iterations, norms, reason, stages = self._continuation(aim)
                 record = StepRecord(aim, record.iterations + iterations, [float(n) for n in norms], ok,
-                                    reason, stages=[{"first_attempt": record.residual_norms}] + stages)
+                                    reason, stages=[{"first_attempt": record.residual_norms}] + stages, load=load)
             self.steps.append(record)
             iterations, norms = record.iterations, record.residual_norms
             if ok:
                 step_number += 1
                 self._commit()
                 reached = aim
-                self.reached_load_factor = reached
-                line = (f"step {step_number:3d}  load factor {aim:.6f}  iterations {iterations:2d}  "
+                if load == "main":
+                    self.reached_load_factor = reached
+                else:
+                    self.reached_probe_factor = reached
+                line = (f"step {step_number:3d}  {label} {aim:.6f}  iterations {iterations:2d}  "
                         f"|R| {norms[0]:.3e} -> {norms[-1]:.3e}  plastic qp {self._global_mean(self.plastic_n):.3f}")
                 self.log(line)
                 if progress and self.comm.rank == 0:
@@ -472,15 +637,15 @@ class ElastoplasticSolver:
             else:
                 self._restore(reached)
                 cuts += 1
-                self.log(f"step cut: load factor {aim:.6f} failed after {iterations} iterations ({reason}); "
+                self.log(f"step cut: {label} {aim:.6f} failed after {iterations} iterations ({reason}); "
                          f"|R| {norms[-1]:.3e}")
                 if cuts > self.settings.max_step_cuts:
                     self.timings.total += time.perf_counter() - t_start
                     if progress and self.comm.rank == 0:
                         print(file=sys.stderr)
                     raise SolveFailed(
-                        f"Newton failed at load factor {aim:.6g} ({reason}) after {cuts - 1} step cuts; "
-                        f"last converged load factor {reached:.6g}", reached, float(norms[-1]))
+                        f"Newton failed at {label} {aim:.6g} ({reason}) after {cuts - 1} step cuts; "
+                        f"last converged {label} {reached:.6g}", reached, float(norms[-1]))
                 increment /= 2
         if progress and self.comm.rank == 0:
             print(file=sys.stderr)
@@ -499,7 +664,7 @@ class ElastoplasticSolver:
         """(||R||, ||F_ext||) for the current stress state at ``load_factor`` (Dirichlet
         rows zeroed): a discrete equilibrium check of a prescribed stress field."""
         self.load_factor.value = load_factor
-        return self._assemble_residual(), abs(load_factor) * self.external_unit_norm
+        return self._assemble_residual(), self.external_norm()
 
     # ---------------------------------------------------------------- diagnostics
     def _global_mean(self, values):
@@ -534,14 +699,111 @@ class ElastoplasticSolver:
         reaction is the residual R = F_int - lambda F_ext assembled without boundary
         conditions, summed over the supported y-dofs. It equals the weight only if the
         free-dof residual vanishes, so it checks the converged state."""
-        b = fc.assemble_plain_vector(self.form_internal)
-        ext = fc.assemble_plain_vector(self.form_external_unit)
-        b.axpy(-float(self.load_factor.value), ext)
+        b = self._unconstrained_residual()
         n_owned = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
         local = b.array_r
         dofs = np.asarray(base_dofs_y)
         dofs = dofs[dofs < n_owned]
         return self.comm.allreduce(float(local[dofs].sum()), op=MPI.SUM)
+
+    def _unconstrained_residual(self):
+        """F_int - lambda F_main - mu F_probe - f_fixed, assembled without supports."""
+        b = fc.assemble_plain_vector(self.form_internal)
+        for form, factor in ((self.form_external_unit, self.load_factor),
+                             (self.form_external_probe, self.probe_factor)):
+            if form is not None and float(factor.value) != 0.0:
+                b.axpy(-float(factor.value), fc.assemble_plain_vector(form))
+        if self.fixed_nodal_load is not None:
+            b.axpy(-1.0, self.fixed_nodal_load)
+        return b
+
+    def external_force_y(self) -> float:
+        """Sum of the vertical external nodal forces (gravity, probe, released reactions) at
+        the current factors, every dof (owned, summed over ranks); y up."""
+        total = None
+        for form, factor in ((self.form_external_unit, self.load_factor),
+                             (self.form_external_probe, self.probe_factor)):
+            if form is not None and float(factor.value) != 0.0:
+                vec = fc.assemble_plain_vector(form)
+                vec.scale(float(factor.value))
+                total = vec if total is None else (total.axpy(1.0, vec) or total)
+        n_owned = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+        local = 0.0
+        if total is not None:
+            local += float(total.array_r[1:n_owned:2].sum())
+        if self.fixed_nodal_load is not None:
+            local += float(self.fixed_nodal_load.array_r[1:n_owned:2].sum())
+        return self.comm.allreduce(local, op=MPI.SUM)
+
+    def release_support(self, name: str, component: int | None = None) -> np.ndarray:
+        """Replace the support ``name`` (its ``component``, or all) by its reaction at the
+        current converged state, held as a fixed nodal load f_fixed: equilibrium and the
+        state are unchanged, and the released dofs are free from now on (a probe traction
+        on them is then force controlled). Returns the released reaction force [Fx, Fy]
+        (the force the support exerted on the body, FE frame)."""
+        released = [(comp, spec, dofs) for comp, spec, dofs in self.dirichlet_dofs
+                    if spec.name == name and (component is None or comp == component)]
+        if not released:
+            raise ValueError(f"no support named {name!r}" + ("" if component is None else f" in component {component}"))
+        reaction = self._unconstrained_residual()
+        n_owned = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+        mask = np.zeros(reaction.getLocalSize(), dtype=bool)
+        force = np.zeros(2)
+        for comp, spec, dofs in released:
+            owned = np.asarray(dofs)[np.asarray(dofs) < n_owned]
+            mask[owned] = True
+            force[comp] += reaction.array_r[owned].sum()
+        force = self.comm.allreduce(force, op=MPI.SUM)
+        keep = [(entry, bc) for entry, bc in zip(self.dirichlet_dofs, self.bcs)
+                if not any(entry is r for r in released)]
+        self.dirichlet_dofs = [entry for entry, _ in keep]
+        self.bcs = [bc for _, bc in keep]
+        # at a support R = F_int - F_ext is the force the support exerts on the body; held as
+        # a load it enters the residual with -1: R(u) - f_fixed = 0, so f_fixed = R(u_n)
+        values = np.where(mask, reaction.array_r, 0.0)
+        if self.fixed_nodal_load is None:
+            self.fixed_nodal_load = self.b.duplicate()
+            self.fixed_nodal_load.set(0.0)
+        with self.fixed_nodal_load.localForm() as local:
+            local.array[: len(values)] += values
+        self._assemble_unit_loads()
+        self.log(f"support {name!r} released: reaction ({force[0]:.6g}, {force[1]:.6g}) held as a nodal load")
+        return force
+
+    # ------------------------------------------------------------- stored states
+    STATE_FIELDS = ("stress_n", "strain_n", "plastic_strain", "plastic_strain_eq", "plastic_n", "tangent_n")
+
+    def state(self) -> dict:
+        """The converged state as arrays (this rank's cells, local ordering), with the cell
+        midpoints so that :meth:`load_state` can refuse a state from another mesh."""
+        data = {name: getattr(self, name) for name in self.STATE_FIELDS}
+        data["u"] = self.u_saved.copy()
+        data["load_factor"] = np.array(self.reached_load_factor)
+        data["probe_factor"] = np.array(self.reached_probe_factor)
+        data["cell_midpoints"] = fc.cell_midpoints(self.domain)
+        return data
+
+    def load_state(self, data: dict) -> None:
+        """Start from a stored converged state (same mesh, same partition): raises
+        ValueError when the mesh does not match."""
+        mid = fc.cell_midpoints(self.domain)
+        stored = np.asarray(data["cell_midpoints"])
+        if stored.shape != mid.shape or not np.allclose(stored, mid, rtol=0, atol=1e-12 * max(1.0, np.abs(mid).max())):
+            raise ValueError("the stored state belongs to another mesh or partition")
+        for name in self.STATE_FIELDS:
+            current = getattr(self, name)
+            value = np.asarray(data[name])
+            if value.shape != current.shape:
+                raise ValueError(f"stored state field {name}: shape {value.shape}, expected {current.shape}")
+            setattr(self, name, value.astype(current.dtype).copy())
+        self.u.x.array[:] = np.asarray(data["u"])
+        self.u_saved = self.u.x.array.copy()
+        self.reached_load_factor = float(data["load_factor"])
+        self.reached_probe_factor = float(data["probe_factor"])
+        self.load_factor.value = self.reached_load_factor
+        self.probe_factor.value = self.reached_probe_factor
+        self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
+        self._scatter(self.stress_n, self.tangent_n)
 
     def weight(self) -> float:
         """Total weight rho g |Omega| at the current load factor."""

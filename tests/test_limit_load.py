@@ -144,7 +144,7 @@ class StandInSolver:
         self.collapse, self.longest, self.max_step_cuts = collapse, longest, max_step_cuts
         self.steps, self.reached_load_factor, self.calls = [], 0.0, 0
 
-    def solve(self, steps, target=1.0):
+    def solve(self, steps, target=1.0, load="main"):
         self.calls += 1
         reached = self.reached_load_factor
         increment, cuts = (target - reached) / steps, 0

@@ -293,7 +293,7 @@ def test_every_value_has_its_schema_type():
         scene = load_scene(name)
         for section, keys in SCHEMA.items():
             for key, (kind, _, _) in keys.items():
-                if key in scene[section]:
+                if key in scene.get(section, {}):
                     assert type(scene[section][key]) is kind, f"{name}: {section}.{key}"
 
 

@@ -1,0 +1,171 @@
+"""Scenes on a general mesh: any plane-strain Mohr-Coulomb problem from a gmsh ``.msh``.
+
+A scene with ``[domain] msh = "file.msh"`` names a mesh with physical groups and maps
+boundary groups (by physical name, or tag written as a string) to conditions::
+
+    [boundaries]
+    base = "fixed"          # u = 0
+    left = "roller_x"       # u_x = 0
+    axis = "roller_x"
+    footing = "traction:footing"
+
+    [loads.footing]
+    pressure = 1.0          # normal pressure, compression > 0: t = -p n (FE frame)
+    # or traction = [tx, ty]
+
+Groups the table leaves out are traction free. ``effects`` chooses gravity and plasticity
+as for piles. ``loading.mode = "steps"`` ramps the main load factor (gravity and the
+loads) to ``loading.target`` (default 1); ``"ramp-to-collapse"`` raises the multiplier of
+``loading.collapse_load`` until equilibrium is lost (:func:`model.limit_load.ramp_to_collapse`)
+and writes ``collapse_load_factor`` with its bracket. A named load ramped on ponderable
+soil is a live load: gravity is applied first and held (the solver's probe factor).
+
+The mesh path is relative to the scene file's folder (or absolute). Everything (file,
+groups, conditions, loads) is checked by :func:`check_general` before any dolfinx object
+exists; a problem raises ``SceneError``.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import shutil
+import time
+import uuid
+
+import ufl
+from mpi4py import MPI
+
+from . import fem_compat as fc
+from . import limit_load
+from .pile_problem import material_from_scene, newton_from_scene
+from .scene import SceneError
+from .solver import SolveFailed
+
+
+def mesh_path(scene: dict) -> pathlib.Path:
+    path = pathlib.Path(scene["domain"]["msh"])
+    if not path.is_absolute() and scene.get("source"):
+        path = pathlib.Path(scene["source"]).parent / path
+    return path
+
+
+def _traction(load: dict):
+    if "pressure" in load:
+        p = float(load["pressure"])
+        return lambda x, n: -p * n
+    tx, ty = (float(v) for v in load["traction"])
+    return lambda x, n: ufl.as_vector([tx, ty])
+
+
+def _conditions(scene: dict) -> dict:
+    out = {}
+    for group, condition in scene["boundaries"].items():
+        key = int(group) if group.isdigit() else group
+        out[key] = ("traction", condition.split(":", 1)[1]) if condition.startswith("traction:") else condition
+    return out
+
+
+def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
+    """Read the file's physical groups and validate the mapping (no dolfinx object yet)."""
+    path = mesh_path(scene)
+    try:
+        groups = limit_load.physical_groups(path, comm)
+        limit_load.resolve_conditions(groups, _conditions(scene), {n: _traction(v) for n, v in
+                                                                   scene.get("loads", {}).items()})
+    except limit_load.ProblemDefinitionError as exc:
+        raise SceneError(f"domain.msh / boundaries: {exc}") from None
+    return {"path": path, "groups": groups}
+
+
+def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dict:
+    """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
+    from .run import _json_ready, _replace_dir, _say_to, default_out_dir, write_fields
+
+    t_start = time.perf_counter()
+    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
+    check_general(scene, comm)
+    effects = scene["effects"]
+    loading = scene["loading"]
+    mode = loading.get("mode", "steps")
+    collapse_load = loading.get("collapse_load", "gravity")
+    unit_weight = loading["unit_weight"] if "gravity" in effects else 0.0
+    live = collapse_load if (mode == "ramp-to-collapse" and collapse_load != "gravity" and unit_weight) else None
+    lines = []
+    say = _say_to(lines, log, comm)
+    settings = newton_from_scene(scene)
+    if mode == "ramp-to-collapse":
+        settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
+                                                  linear_solver=settings.linear_solver)
+    loads = {n: _traction(v) for n, v in scene.get("loads", {}).items()}
+    try:
+        problem = limit_load.build_problem(mesh_path(scene), _conditions(scene), material_from_scene(scene),
+                                           loads=loads, unit_weight=unit_weight, degree=scene["solver"]["degree"],
+                                           settings=settings, log=say, comm=comm, live_load=live,
+                                           elastic_only="plasticity" not in effects)
+    except limit_load.ProblemDefinitionError as exc:
+        raise SceneError(f"domain.msh / boundaries: {exc}") from None
+    solver = problem.solver
+    sizes = solver.mesh_sizes()
+    say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, mesh {mesh_path(scene).name}, "
+        f"effects {', '.join(effects)}, mode {mode}")
+    converged, failure, collapse = True, None, None
+    try:
+        if mode == "ramp-to-collapse":
+            result = limit_load.ramp_to_collapse(problem, collapse_load, initial=loading.get("initial_factor", 1.0),
+                                                 rtol=loading.get("collapse_rtol", 1e-2),
+                                                 proportional=live is None, log=say)
+            collapse = result.as_dict()
+            converged = result.converged
+        else:
+            steps = loading["steps"] if "plasticity" in effects else 1
+            solver.solve(steps, target=loading.get("target", 1.0))
+    except SolveFailed as exc:
+        converged, failure = False, exc
+        say(f"STOPPED: {exc}")
+    summary = None
+    if comm.rank == 0:
+        summary = {
+            "scene": scene["name"],
+            "parameters": {k: v for k, v in scene.items() if k != "source"},
+            "scene_file": scene.get("source"),
+            "mesh_file": str(mesh_path(scene)),
+            "effects": list(effects),
+            "mode": mode,
+            "converged": converged,
+            "load_factor_reached": float(solver.reached_load_factor),
+            "probe_factor_reached": float(solver.reached_probe_factor),
+            "first_yield_load_factor": solver.first_yield_load_factor,
+            "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
+            "collapse": collapse,
+            "failure": None if failure is None else {
+                "message": str(failure), "load_factor_reached": failure.load_factor_reached,
+                "residual_stalled_at": failure.residual_stalled_at},
+            "steps": [vars(s) for s in solver.steps],
+            "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
+            "timing_s": solver.timings.as_dict(),
+            "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms},
+            "mesh": sizes,
+            "plastic_fraction": float(solver._global_mean(solver.plastic_n)),
+            "versions": fc.versions(),
+        }
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
+    if comm.rank == 0:
+        tmp.mkdir()
+    comm.barrier()
+    try:
+        if scene["outputs"]["fields"]:
+            write_fields(tmp / "fields.xdmf", solver)
+        if comm.rank == 0:
+            summary["timing_s"]["run_total"] = time.perf_counter() - t_start
+            summary["files"] = sorted([p.name for p in tmp.iterdir()] + ["log.txt", "summary.json"])
+            (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
+            (tmp / "log.txt").write_text("\n".join(lines) + "\n")
+            _replace_dir(tmp, out_dir)
+    except BaseException:
+        if comm.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    comm.barrier()
+    return comm.bcast(summary, root=0)
+

@@ -1,0 +1,115 @@
+"""Stored converged states: start a scene from another scene's gravity state.
+
+A pile experiment (a body-force probe, a basal-segment load) is a second loading applied
+to the converged gravity state. That state depends only on the *gravity part* of the
+scene (:func:`gravity_part`: geometry, mesh, material, base, gravity loading, solver and
+the effects gravity / plasticity / construction), not on the probe, the outputs or the
+name. It is stored once under the key
+
+    sha256(gravity part, sorted JSON) + code_version()  (+ the number of MPI ranks)
+
+in ``results/states/`` (git-ignored; ``state_dir`` overrides it), and every scene with the
+same gravity part starts from it instead of recomputing it: a sweep of 20 segment
+positions solves gravity once. ``start_from = {scene = ..., set = [...]}`` in a scene
+names the state explicitly; the two gravity parts must then be equal, and the first key
+that differs is named otherwise.
+
+States are per rank (the solver's local arrays with the cell midpoints, which
+``ElastoplasticSolver.load_state`` compares, so a state from another mesh or another
+partition is refused). Files are written to a temporary name and renamed (atomic).
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import os
+import pathlib
+import uuid
+
+import numpy as np
+
+from .scene import SceneError, load_scene
+
+GRAVITY_EFFECTS = ("gravity", "plasticity", "construction")
+
+
+def default_state_dir() -> pathlib.Path:
+    from .run import REPO_ROOT
+    return REPO_ROOT / "results" / "states"
+
+
+def gravity_part(scene: dict) -> dict:
+    """The part of a resolved scene that determines its converged gravity state."""
+    loading = {k: scene["loading"][k] for k in ("steps", "unit_weight")}
+    part = {
+        "geometry": scene["geometry"], "mesh": scene["mesh"], "material": scene["material"],
+        "base": scene["base"], "loading": loading, "solver": scene["solver"],
+        "effects": [e for e in scene["effects"] if e in GRAVITY_EFFECTS],
+        "construction": scene.get("construction"),
+    }
+    return copy.deepcopy(part)
+
+
+def state_key(scene: dict, comm_size: int = 1) -> str:
+    from .cache import code_version
+    payload = json.dumps(gravity_part(scene), sort_keys=True) + code_version() + f"np{comm_size}"
+    return hashlib.sha256(payload.encode()).hexdigest()[:20]
+
+
+def _first_difference(a, b, prefix=""):
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            where = f"{prefix}.{key}" if prefix else key
+            if key not in a or key not in b:
+                return where
+            found = _first_difference(a[key], b[key], where)
+            if found:
+                return found
+        return None
+    return None if a == b else prefix
+
+
+def resolve_start_from(scene: dict) -> dict | None:
+    """The scene named by ``start_from`` (validated), or None. Raises SceneError when its
+    gravity part differs from this scene's (naming the first differing key)."""
+    if "start_from" not in scene:
+        return None
+    spec = scene["start_from"]
+    base = load_scene(spec["scene"], spec.get("set", []))
+    difference = _first_difference(gravity_part(base), gravity_part(scene))
+    if difference:
+        raise SceneError(f"start_from.scene = {spec['scene']!r}: its gravity state differs from this scene's in "
+                         f"{difference} (a stored state can only be reused for the same pile, material, mesh "
+                         "and gravity loading)")
+    return base
+
+
+def state_files(key: str, comm, state_dir=None) -> pathlib.Path:
+    folder = pathlib.Path(state_dir) if state_dir is not None else default_state_dir()
+    return folder / f"{key}-r{comm.rank}.npz"
+
+
+def load(key: str, comm, state_dir=None) -> dict | None:
+    """The stored state of this rank, or None when any rank lacks it."""
+    path = state_files(key, comm, state_dir)
+    have = comm.allreduce(int(path.exists()), op=_min_op())
+    if not have:
+        return None
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
+
+
+def save(key: str, state: dict, comm, state_dir=None) -> pathlib.Path:
+    """Write this rank's state atomically (temporary name, then rename)."""
+    path = state_files(key, comm, state_dir)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.stem}.tmp-{uuid.uuid4().hex[:8]}.npz"
+    np.savez(tmp, **state)
+    os.replace(tmp, path)
+    return path
+
+
+def _min_op():
+    from mpi4py import MPI
+    return MPI.MIN
