@@ -19,6 +19,7 @@ whose solve fails still writes its last converged state, with ``converged: false
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -40,6 +41,8 @@ from .scene import SceneError
 from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
+#: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
+PROBE_STEP_CUTS = 3
 
 
 def default_out_dir(scene: dict) -> pathlib.Path:
@@ -183,6 +186,10 @@ def _experiment_phase(solver, experiment, say):
     if experiment["kind"] == "basal_segment":
         reaction = solver.release_support("segment")
         experiment["gravity_reaction"] = [float(r) for r in reaction]
+    # a probe increment that fails is the experiment's answer (the force cannot be held),
+    # not a step to rescue: no viscoplastic continuation, a few step cuts to locate it
+    solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
+                                          max_step_cuts=min(solver.settings.max_step_cuts, PROBE_STEP_CUTS))
     monitor = fc.compile_form(experiment.pop("measure")(solver.u))
     u0 = fc.assemble_scalar(monitor, solver.comm)
     curve, held, failure = [[0.0, 0.0]], True, None

@@ -741,25 +741,28 @@ class ElastoplasticSolver:
         state are unchanged, and the released dofs are free from now on (a probe traction
         on them is then force controlled). Returns the released reaction force [Fx, Fy]
         (the force the support exerted on the body, FE frame)."""
-        released = [(comp, spec, dofs) for comp, spec, dofs in self.dirichlet_dofs
-                    if spec.name == name and (component is None or comp == component)]
+        chosen = [i for i, (comp, spec, _) in enumerate(self.dirichlet_dofs)
+                  if spec.name == name and (component is None or comp == component)]
+        released = [self.dirichlet_dofs[i] for i in chosen]
         if not released:
             raise ValueError(f"no support named {name!r}" + ("" if component is None else f" in component {component}"))
         reaction = self._unconstrained_residual()
         n_owned = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+        self.dirichlet_dofs = [e for i, e in enumerate(self.dirichlet_dofs) if i not in chosen]
+        self.bcs = [bc for i, bc in enumerate(self.bcs) if i not in chosen]
+        still_supported = np.zeros(reaction.getLocalSize(), dtype=bool)
+        for _, _, dofs in self.dirichlet_dofs:   # e.g. a segment's end vertex shared with the base
+            still_supported[np.asarray(dofs)[np.asarray(dofs) < n_owned]] = True
         mask = np.zeros(reaction.getLocalSize(), dtype=bool)
         force = np.zeros(2)
-        for comp, spec, dofs in released:
+        for comp, _, dofs in released:
             owned = np.asarray(dofs)[np.asarray(dofs) < n_owned]
+            owned = owned[~still_supported[owned]]
             mask[owned] = True
             force[comp] += reaction.array_r[owned].sum()
-        force = self.comm.allreduce(force, op=MPI.SUM)
-        keep = [(entry, bc) for entry, bc in zip(self.dirichlet_dofs, self.bcs)
-                if not any(entry is r for r in released)]
-        self.dirichlet_dofs = [entry for entry, _ in keep]
-        self.bcs = [bc for _, bc in keep]
         # at a support R = F_int - F_ext is the force the support exerts on the body; held as
         # a load it enters the residual with -1: R(u) - f_fixed = 0, so f_fixed = R(u_n)
+        force = self.comm.allreduce(force, op=MPI.SUM)
         values = np.where(mask, reaction.array_r, 0.0)
         if self.fixed_nodal_load is None:
             self.fixed_nodal_load = self.b.duplicate()
