@@ -41,7 +41,11 @@ def scene_key(scene: dict) -> str:
 
 def cached_run(scene_name: str, overrides=(), log=None) -> pathlib.Path:
     """Folder of a finished run of ``scene_name`` with ``overrides`` (run if needed)."""
-    scene = load_scene(scene_name, list(overrides))
+    return cached_scene_run(load_scene(scene_name, list(overrides)), log=log)
+
+
+def cached_scene_run(scene: dict, log=None) -> pathlib.Path:
+    """Folder of a finished run of a resolved scene (run if needed)."""
     folder = CACHE_DIR / f"{scene['name']}-{scene_key(scene)}"
     if not (folder / "summary.json").exists():
         run_scene(scene, folder, log=log)

@@ -15,6 +15,10 @@ import sys
 # dolfinx's JIT logs every compilation at INFO on the root logger; keep the console for
 # the convergence log (set before anything configures logging)
 logging.basicConfig(level=logging.WARNING)
+# setuptools (used by the JIT) lowers the root logger's level to INFO while it builds a
+# form; the handler's own level keeps its lines off the console
+for _handler in logging.getLogger().handlers:
+    _handler.setLevel(logging.WARNING)
 
 
 class _Parser(argparse.ArgumentParser):

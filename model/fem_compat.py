@@ -15,6 +15,7 @@ dolfinx means editing this one file. The 0.5 specifics used (see ../shared/PLATF
 """
 from __future__ import annotations
 
+import logging
 import pathlib
 
 import basix
@@ -149,13 +150,25 @@ def measure_ds(domain, facet_tags, quadrature_degree: int = 4):
                        metadata={"quadrature_degree": quadrature_degree})
 
 
+def _quiet_jit_logging():
+    """dolfinx 0.5 JIT-compiles through cffi/setuptools, which installs an INFO handler on
+    the root logger and prints every compiler command; keep warnings only."""
+    for handler in logging.getLogger().handlers:
+        if handler.level < logging.WARNING:
+            handler.setLevel(logging.WARNING)
+
+
 def compile_form(ufl_form):
-    return fem.form(ufl_form)
+    compiled = fem.form(ufl_form)
+    _quiet_jit_logging()
+    return compiled
 
 
 def expression(ufl_expr, points):
     """A compiled expression evaluated at reference ``points`` of every cell."""
-    return fem.Expression(ufl_expr, points)
+    compiled = fem.Expression(ufl_expr, points)
+    _quiet_jit_logging()
+    return compiled
 
 
 def eval_expression(compiled, cells) -> np.ndarray:

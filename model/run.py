@@ -204,6 +204,10 @@ def _experiment_phase(solver, experiment, say):
             break
         curve.append([solver.reached_probe_factor * experiment["force"],
                       fc.assemble_scalar(monitor, solver.comm) - u0])
+    if not held and solver.reached_probe_factor * experiment["force"] > curve[-1][0]:
+        # the failing increment's step cuts converged part of the way: that state is kept
+        curve.append([solver.reached_probe_factor * experiment["force"],
+                      fc.assemble_scalar(monitor, solver.comm) - u0])
     forces, moves = np.array(curve).T
     secant = [float(f / m) if m != 0 else None for f, m in zip(forces[1:], moves[1:])]
     experiment.update({"curve_force_displacement": curve, "held": held,

@@ -197,6 +197,7 @@ OPTIONAL_SECTIONS = ("probe", "basal_segment", "start_from", "construction", "do
 
 TOP_LEVEL = {"name": str, "description": str}
 FREE_SECTIONS = ("effects", "boundaries", "loads")  # checked by their own functions
+TOP_LEVEL_OVERRIDES = ("effects", "name", "description")  # --set effects=[...] works too
 
 
 def scene_path(name_or_path: str) -> pathlib.Path:
@@ -235,11 +236,18 @@ def _coerce(key: str, value, kind):
 
 def parse_override(text: str) -> tuple[str, str, object]:
     """``section.key=value`` -> (section, key, value); the value is read as a TOML value,
-    and as a bare string when it is not one (``base.condition=rough``)."""
+    and as a bare string when it is not one (``base.condition=rough``). The top-level keys
+    ``effects``, ``name`` and ``description`` give (None, key, value)."""
     if "=" not in text:
         raise SceneError(f"--set {text!r}: expected section.key=value")
     dotted, raw = text.split("=", 1)
     dotted = dotted.strip()
+    if dotted in TOP_LEVEL_OVERRIDES:   # effects=["gravity", "plasticity"], name=...
+        try:
+            value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        except ValueError:
+            value = raw.strip()
+        return None, dotted, value
     if dotted.count(".") != 1:
         raise SceneError(f"--set {text!r}: the key must be section.key, e.g. geometry.slope_deg")
     section, key = dotted.split(".")
@@ -468,6 +476,9 @@ def load_scene(name_or_path: str, overrides: list[str] | tuple = ()) -> dict:
     data.setdefault("name", path.stem)
     for text in overrides:
         section, key, value = parse_override(text)
+        if section is None:
+            data[key] = value
+            continue
         if section not in SCHEMA:
             raise SceneError(f"--set {text!r}: unknown section {section!r} (known: {', '.join(SCHEMA)})")
         if key not in SCHEMA[section]:

@@ -1,0 +1,177 @@
+"""The paper's virtual experiments on the elastoplastic model (sections 3 and 4).
+
+Both start from the converged gravity state of a pile and add a small force under force
+control (``effects`` ``basal_segment_load`` / ``body_force_probe``; ``model.run``). The
+gravity state is computed once per pile and reused from the state store
+(``model.states``), so a sweep costs one gravity solve plus one small probe solve per
+position. Everything runs through ``model.cache.cached_run`` (scene content + code
+version), so the book re-runs nothing it has already run. Frames: FE (x horizontal, axis
+x = 0, y up, tension positive) for positions and forces.
+
+1. Basal segment (section 3), :func:`segment_sweep`: after gravity a force F on one of N
+   base segments, oriented along the outer wedge's yield direction below repose
+   (``basal_segment.direction = "yield"``) or vertical, is raised in increments. A
+   segment "is held" when every increment converges (after at most
+   ``model.run.PROBE_STEP_CUTS`` halvings); otherwise the force held is the last
+   converged one. The paper: under the plastic wedge an infinitesimal force cannot be
+   held; under the elastic region the response is stiff. The transition is compared
+   with where the gravity state's bottom layer is plastic (:func:`basal_plastic_extent`)
+   and with the surface wedge's opening angle extrapolated from the apex to the base.
+
+2. Statistical test (section 4), :func:`failure_probability`: piles built at random
+   angles theta ~ U[phi - delta, phi] (Bagnold hysteresis angle delta), and the same
+   small outward horizontal body force (the paper's localized force in +r) applied at
+   increasing distance d from the flank, normal to it, at a fixed place along the flank.
+   Each (pile, d) is one Bernoulli trial: failure = the force cannot be held. The
+   failure probability against d comes with Wilson 95 % intervals.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+import pathlib
+
+import numpy as np
+
+from .cache import cached_run, cached_scene_run
+from .scene import validate
+
+#: depth of the bottom layer whose plastic fraction locates the wedge at the base (units of H)
+BOTTOM_LAYER = 0.05
+
+
+def _summary(folder: pathlib.Path) -> dict:
+    return json.loads((pathlib.Path(folder) / "summary.json").read_text())
+
+
+def wilson_interval(failures: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % for the default z)."""
+    if trials == 0:
+        return (0.0, 1.0)
+    p = failures / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def basal_plastic_extent(stress_qp: pathlib.Path, segments: int, half_width: float,
+                         layer: float = BOTTOM_LAYER) -> list[float]:
+    """Plastic (area) fraction of the bottom layer 0 <= y < layer above each base segment
+    of the full base [-L, L], from a run's ``stress_qp.npz`` (whole pile)."""
+    with np.load(stress_qp) as data:
+        x, plastic, weight = data["x"], data["plastic"], data["weight"]
+    bottom = x[:, 1] < layer
+    edges = np.linspace(-half_width, half_width, segments + 1)
+    fractions = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        inside = bottom & (x[:, 0] >= lo) & (x[:, 0] < hi)
+        w = weight[inside]
+        fractions.append(float(np.sum(w * plastic[inside]) / np.sum(w)) if w.sum() > 0 else float("nan"))
+    return fractions
+
+
+def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log=None) -> dict:
+    """Run the basal-segment experiment on each listed segment (default: the outer half
+    of the base, from the axis to the toe) and compare with the gravity state's wedge.
+
+    Returns a JSON-ready dict: per segment its x-range, held, force held, the force
+    resolution, the secant stiffness at the first and last held increments and their
+    ratio, and the run folder; the transition (first segment from the axis outward that
+    cannot be held); the plastic fraction of the bottom layer per segment; and the
+    surface wedge's opening angle from the gravity-only run, extrapolated to the base."""
+    from .scene import load_scene
+    base = load_scene(scene, list(overrides))
+    n = base["base"]["segments"]
+    segments = list(range(n // 2, n)) if segments is None else list(segments)
+    rows = []
+    for i in segments:
+        folder = cached_run(scene, list(overrides) + [f"basal_segment.segment={i}"], log=log)
+        s = _summary(folder)
+        e = s["experiment"]
+        stiff = [k for k in e["secant_stiffness"] if k is not None]
+        resolution = e["force"] / e["steps"] / 2 ** _probe_cuts()
+        rows.append({"segment": i, "span": e["span"], "held": e["held"], "force_held": e["force_held"],
+                     "force_resolution": resolution, "force": e["force"],
+                     "stiffness_first": stiff[0] if stiff else None, "stiffness_last": stiff[-1] if stiff else None,
+                     "stiffness_ratio": (stiff[-1] / stiff[0]) if len(stiff) > 1 else None,
+                     "curve": e["curve_force_displacement"], "direction": e["direction"],
+                     "probe_iterations": sum(st["iterations"] for st in s["steps"] if st.get("load") == "probe"),
+                     "gravity_state": s["gravity_state"]["source"], "folder": str(folder)})
+    transition = next((r for r in rows if not r["held"]), None)
+    gravity = cached_scene_run(gravity_only(base), log=log)
+    g = _summary(gravity)
+    half_width = g["parameters"]["geometry"]["height"] / math.tan(math.radians(base["geometry"]["slope_deg"]))
+    bottom = basal_plastic_extent(pathlib.Path(gravity) / "stress_qp.npz", n, half_width)
+    wedge = g["wedge"]
+    opening = wedge.get("opening_angle_deg")
+    theta = base["geometry"]["slope_deg"]
+    extrapolated = (g["parameters"]["geometry"]["height"] / math.tan(math.radians(theta + opening))
+                    if opening else None)
+    return {"scene": scene, "overrides": list(overrides), "segments": n, "rows": rows,
+            "transition_segment": None if transition is None else transition["segment"],
+            "transition_x": None if transition is None else transition["span"][0],
+            "bottom_layer": BOTTOM_LAYER, "bottom_plastic_fraction": bottom,
+            "wedge_opening_angle_deg": opening, "wedge_boundary_at_base_extrapolated_x": extrapolated,
+            "half_width": half_width, "gravity_run": str(gravity)}
+
+
+def _probe_cuts() -> int:
+    from .run import PROBE_STEP_CUTS
+    return PROBE_STEP_CUTS
+
+
+def gravity_only(scene: dict) -> dict:
+    """The same pile with its experiment switched off (full pile, stresses and wedge
+    checks written): the gravity state the experiment starts from, for comparison."""
+    data = {k: copy.deepcopy(v) for k, v in scene.items()
+            if k not in ("source", "probe", "basal_segment", "start_from")}
+    data["effects"] = [e for e in scene["effects"] if e in ("gravity", "plasticity", "construction")]
+    data["name"] = f"{scene['name']}-gravity"
+    data["outputs"] = {**data["outputs"], "stress_qp": True, "wedge": True}
+    resolved = validate(data)
+    resolved["source"] = scene.get("source")
+    return resolved
+
+
+def flank_point(slope_deg: float, fraction: float, depth: float, height: float = 1.0) -> tuple[float, float]:
+    """A point at normal ``depth`` below the right flank, ``fraction`` of the way from
+    the apex to the toe (FE frame): P + depth n_in, n_in = -(sin theta, cos theta)."""
+    theta = math.radians(slope_deg)
+    half_width = height / math.tan(theta)
+    px, py = fraction * half_width, height * (1.0 - fraction)
+    return (px - depth * math.sin(theta), py - depth * math.cos(theta))
+
+
+def failure_probability(scene: str = "surface-probe", friction_deg: float = 30.0, delta_deg: float = 3.0,
+                        piles: int = 10, depths=(0.01, 0.03, 0.06, 0.1, 0.15), fraction: float = 0.5,
+                        seed: int = 2026, overrides=(), log=None) -> dict:
+    """The statistical experiment (module docstring, item 2). ``piles`` slopes are drawn
+    from U[phi - delta, phi] with ``numpy.random.default_rng(seed)``; every pile gets
+    every depth (units of H, normal to the flank). Returns per depth the failures, the
+    trials, the probability and its Wilson 95 % interval, plus every trial."""
+    rng = np.random.default_rng(seed)
+    slopes = np.sort(rng.uniform(friction_deg - delta_deg, friction_deg, size=piles))
+    trials = []
+    for theta in slopes:
+        theta = float(round(theta, 6))
+        for depth in depths:
+            x, y = flank_point(theta, fraction, depth)
+            run = cached_run(scene, list(overrides) + [
+                f"geometry.slope_deg={theta}", f"material.friction_deg={friction_deg}",
+                f"material.dilatancy_deg={friction_deg}", f"probe.x={x:.6f}", f"probe.y={y:.6f}"], log=log)
+            s = _summary(run)
+            e = s["experiment"]
+            trials.append({"slope_deg": theta, "depth": depth, "x": x, "y": y, "failed": not e["held"],
+                           "force_held": e["force_held"], "force": e["force"],
+                           "gravity_state": s["gravity_state"]["source"],
+                           "seconds": s["timing_s"]["run_total"]})
+    by_depth = []
+    for depth in depths:
+        outcomes = [t["failed"] for t in trials if t["depth"] == depth]
+        k, m = int(sum(outcomes)), len(outcomes)
+        lo, hi = wilson_interval(k, m)
+        by_depth.append({"depth": depth, "failures": k, "trials": m, "probability": k / m, "ci95": [lo, hi]})
+    return {"friction_deg": friction_deg, "delta_deg": delta_deg, "seed": seed, "slopes_deg": slopes.tolist(),
+            "fraction_along_flank": fraction, "by_depth": by_depth, "trials": trials}
