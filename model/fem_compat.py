@@ -158,6 +158,13 @@ def _quiet_jit_logging():
             handler.setLevel(logging.WARNING)
 
 
+try:  # the handler appears when setuptools is imported: import it now and quiet it at once
+    import setuptools  # noqa: F401
+except ImportError:  # pragma: no cover
+    pass
+_quiet_jit_logging()
+
+
 def compile_form(ufl_form):
     compiled = fem.form(ufl_form)
     _quiet_jit_logging()

@@ -271,7 +271,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
         f"effects {', '.join(problem.effects)}")
-    converged, failure = True, None
+    converged, failure, collapse = True, None, None
     gravity_state = {"source": "solved"}
     key = states.state_key(start_scene or scene, comm.size) if use_state else None
     stored = states.load(key, comm, state_dir) if use_state else None
@@ -280,11 +280,23 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         gravity_state = {"source": "stored", "key": key,
                          "from_scene": (start_scene or scene)["name"]}
         say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
+    elif scene["loading"].get("mode", "steps") == "ramp-to-collapse":
+        # gravity raised until equilibrium is lost: the collapse load factor, bracketed
+        from . import limit_load
+        solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
+                                                         linear_solver=solver.settings.linear_solver)
+        wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, pathlib.Path(msh), {}, {}, {},
+                                              problem.unit_weight)
+        result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=scene["loading"].get("initial_factor", 1.0),
+                                             rtol=scene["loading"].get("collapse_rtol", 1e-2), log=say)
+        collapse = result.as_dict()
+        converged = result.converged
+        # the state kept is the last converged one, at the collapse load factor
     else:
         # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
         steps = problem.steps if problem.plastic else 1
         try:
-            solver.solve(steps, progress=progress)
+            solver.solve(steps, target=scene["loading"].get("target", 1.0), progress=progress)
         except SolveFailed as exc:
             converged, failure = False, exc
             say(f"STOPPED: {exc}")
@@ -313,6 +325,8 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             "converged": converged,
             "load_factor_reached": float(solver.reached_load_factor),
             "first_yield_load_factor": solver.first_yield_load_factor,
+            "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
+            "collapse": collapse,
             "failure": None if failure is None else {
                 "message": str(failure), "load_factor_reached": failure.load_factor_reached,
                 "residual_stalled_at": failure.residual_stalled_at},

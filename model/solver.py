@@ -590,6 +590,8 @@ class ElastoplasticSolver:
         step_number = 0
         while reached < target - 1e-14 * max(1.0, abs(target)):
             aim = min(target, reached + increment)
+            if target - aim <= 1e-12 * max(1.0, abs(target)):
+                aim = target   # no round-off remainder step (0.9999999999999999)
             direct = self.settings.viscous_continuation == "always"
             if direct:
                 ok, iterations, norms, reason = False, 0, [], "continuation requested"
