@@ -9,4 +9,5 @@ chapters:
   - file: 04-at-repose
   - file: 05-scaling-form
   - file: 06-hard-cases
-  - file: 07-reproducibility
+  - file: 07-experiments
+  - file: 09-reproducibility

@@ -126,6 +126,21 @@ BOOK_RUNS = [
 ]
 
 
+#: chapter 7, the paper's experiments: (study, settings) per build mode; each study runs
+#: through model.experiments / model.cache (cached by scene content + code version)
+EXPERIMENTS = {
+    "full": {"segments": 20, "piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2)},
+    "quick": {"segments": 10, "piles": 4, "depths": (0.02, 0.05, 0.1), "levels": (0,)},
+}
+
+
+def experiment_settings() -> dict:
+    """The chapter-7 study sizes of this build, plus the mesh overrides of its runs."""
+    settings = dict(EXPERIMENTS["quick" if quick() else "full"])
+    settings["mesh"] = list(QUICK_MESH) if quick() else []
+    return settings
+
+
 def _chapter_of(scene, extra):
     for chapter, s, o in BOOK_RUNS:
         if s == scene and tuple(o) == tuple(extra):

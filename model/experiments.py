@@ -53,7 +53,8 @@ def wilson_interval(failures: int, trials: int, z: float = 1.959964) -> tuple[fl
     denom = 1.0 + z * z / trials
     centre = (p + z * z / (2 * trials)) / denom
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # clipped to [0, 1] and to contain p (round-off puts centre - half a hair above 0 at p = 0)
+    return (max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half)))
 
 
 def basal_plastic_extent(stress_qp: pathlib.Path, segments: int, half_width: float,

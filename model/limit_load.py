@@ -670,3 +670,38 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+# ------------------------------------------------------------ as scenes
+def benchmark_scene(kind: str, level: int = 0, friction_deg: float = 30.0, rtol: float = 1e-2,
+                    cohesion: float | None = None) -> dict:
+    """The vertical cut (``kind='cut'``) or the strip footing (``'footing'``) as a
+    validated general-mesh scene in ramp-to-collapse mode, with the conditions of
+    :func:`vertical_cut` / :func:`strip_footing`; run it with ``model.run.run_scene`` or
+    ``model.cache.cached_scene_run``. ``summary["collapse_load_factor"]`` times
+    ``H / c`` (cut) or ``q / c`` (footing, q = c) is the benchmark's factor."""
+    from meshes import benchmarks as bm
+
+    from .scene import validate
+    if kind == "cut":
+        c = 0.15 if cohesion is None else cohesion
+        path = bm.benchmark_msh_path(bm.vertical_cut_level(level))
+        data = {"effects": ["gravity", "plasticity"],
+                "boundaries": {"base": "fixed", "right": "roller_x", "left": "roller_x"},
+                "loading": {"mode": "ramp-to-collapse", "collapse_load": "gravity", "collapse_rtol": rtol,
+                            "initial_factor": 0.7 * vertical_cut_bounds(friction_deg)["log_spiral"] * c}}
+    elif kind == "footing":
+        c = 1.0 if cohesion is None else cohesion
+        path = bm.benchmark_msh_path(bm.strip_footing_level(level, friction_deg))
+        data = {"effects": ["plasticity"],
+                "boundaries": {"axis": "roller_x", "side": "roller_x", "base": "fixed",
+                               "footing": "traction:q"},
+                "loads": {"q": {"pressure": c}},
+                "loading": {"mode": "ramp-to-collapse", "collapse_load": "q", "collapse_rtol": rtol,
+                            "initial_factor": 0.7 * prandtl_nc(friction_deg)}}
+    else:
+        raise ValueError(f"kind must be 'cut' or 'footing', got {kind!r}")
+    data.update({"name": f"{kind}-level{level}", "domain": {"msh": str(path)},
+                 "material": {"cohesion": c, "friction_deg": friction_deg, "dilatancy_deg": friction_deg},
+                 "outputs": {"fields": False, "stress_qp": False, "wedge": False}})
+    return validate(data)

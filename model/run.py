@@ -43,6 +43,8 @@ from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
+#: Newton iterations per probe increment (a held increment takes about 10)
+PROBE_ITERATIONS = 25
 
 
 def default_out_dir(scene: dict) -> pathlib.Path:
@@ -189,7 +191,8 @@ def _experiment_phase(solver, experiment, say):
     # a probe increment that fails is the experiment's answer (the force cannot be held),
     # not a step to rescue: no viscoplastic continuation, a few step cuts to locate it
     solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
-                                          max_step_cuts=min(solver.settings.max_step_cuts, PROBE_STEP_CUTS))
+                                          max_step_cuts=min(solver.settings.max_step_cuts, PROBE_STEP_CUTS),
+                                          max_iterations=min(solver.settings.max_iterations, PROBE_ITERATIONS))
     monitor = fc.compile_form(experiment.pop("measure")(solver.u))
     u0 = fc.assemble_scalar(monitor, solver.comm)
     curve, held, failure = [[0.0, 0.0]], True, None
