@@ -222,6 +222,34 @@ def _experiment_phase(solver, experiment, say):
     return experiment
 
 
+def _pour_in_layers(solver, problem, construction, say):
+    """Pour the pile as N similar piles of heights H k/N (apex on the axis, same slope):
+    layer k is the material under the k-th pile and not under the (k-1)-th, placed
+    unstressed on the deformed pile below it; its weight is ramped in
+    ``steps_per_layer`` increments with the placed layers' weight held. Returns the
+    per-layer record (points placed, Newton iterations)."""
+    spec = problem.mesh_spec
+    n, steps = construction["layers"], construction["steps_per_layer"]
+    x = solver.quadrature_points()
+    slope = math.tan(math.radians(spec.slope_deg))
+    solver.load_factor.value = 1.0          # gravity on the placed material: weight 1
+    solver.reached_load_factor = 1.0
+    layers = []
+    for k in range(1, n + 1):
+        height = spec.height * k / n
+        under = x[..., 1] <= height - np.abs(x[..., 0]) * slope + 1e-12 * spec.height if k < n else \
+            np.ones(x.shape[:2], dtype=bool)
+        before = len(solver.steps)
+        placed = solver.start_layer(under)
+        solver.solve(steps, target=1.0, load="probe")
+        solver.finish_layer()
+        iterations = sum(s.iterations for s in solver.steps[before:])
+        say(f"layer {k}/{n}: pile height {height / spec.height:.3f} H, {placed} points placed, "
+            f"{iterations} Newton iterations")
+        layers.append({"layer": k, "height": height, "points_placed": placed, "newton_iterations": iterations})
+    return {"mode": "layers", "layers": layers}
+
+
 def _equilibrium(solver, half):
     """Vertical force balance of the final state: support reactions + every external
     force (gravity, probe, released reactions) = 0, relative to the weight."""
@@ -266,10 +294,15 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
 
     probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
                               else (None, None))
+    layered = scene.get("construction", {}).get("mode") == "layers"
+    construction = None
+    if layered:   # the solver's second load factor ramps each new layer's weight
+        problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
+                                                                          viscous_continuation="never"))
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  unit_weight=problem.unit_weight, degree=problem.degree,
                                  settings=problem.newton, log=say, elastic_only=not problem.plastic,
-                                 gravity=problem.gravity, probe=probe_load)
+                                 gravity=problem.gravity, probe=probe_load, construction=layered)
     sizes = solver.mesh_sizes()
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
@@ -283,6 +316,12 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         gravity_state = {"source": "stored", "key": key,
                          "from_scene": (start_scene or scene)["name"]}
         say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
+    elif layered:
+        try:
+            construction = _pour_in_layers(solver, problem, scene["construction"], say)
+        except SolveFailed as exc:
+            converged, failure = False, exc
+            say(f"STOPPED: {exc}")
     elif scene["loading"].get("mode", "steps") == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
         from . import limit_load
@@ -330,6 +369,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             "first_yield_load_factor": solver.first_yield_load_factor,
             "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
             "collapse": collapse,
+            "construction": construction,
             "failure": None if failure is None else {
                 "message": str(failure), "load_factor_reached": failure.load_factor_reached,
                 "residual_stalled_at": failure.residual_stalled_at},

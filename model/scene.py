@@ -62,7 +62,10 @@ basal_segment.direction    "vertical" (upward) or "yield" (along the analytic we
 basal_segment.steps        force increments
 start_from.scene           start from the stored converged gravity state of this scene
 start_from.set             its overrides (list of "section.key=value")
-construction.mode          "switch-on" (all gravity at once, in loading.steps increments)
+construction.mode          "switch-on" (all gravity at once, in loading.steps increments) or
+                           "layers": the pile poured as similar piles of heights H k/N
+                           (k = 1..N, N = construction.layers), each new layer placed unstressed
+                           and its weight ramped in construction.steps_per_layer increments
 domain.msh                 a gmsh .msh file with physical groups (instead of a pile)
 boundaries.<group>         fixed | roller_x | roller_y | free | traction:<load name>
 loads.<name>.pressure      normal pressure on the groups naming the load (compression > 0)
@@ -156,7 +159,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "set": (list, lambda x: all(isinstance(i, str) for i in x), "a list of \"section.key=value\" strings"),
     },
     "construction": {
-        "mode": (str, lambda x: x in ("switch-on",), "switch-on"),
+        "mode": (str, lambda x: x in ("switch-on", "layers"), "switch-on or layers"),
+        "layers": (int, lambda x: 1 <= x <= 50, "an integer in [1, 50]"),
+        "steps_per_layer": (int, lambda x: 1 <= x <= 100, "an integer in [1, 100]"),
     },
     "domain": {
         "msh": (str, lambda x: x.endswith(".msh"), "a path to a gmsh .msh file"),
@@ -365,6 +370,21 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
         for key in required:
             if section in scene and key not in scene[section]:
                 raise SceneError(f"{section}.{key} is required")
+    if scene.get("construction", {}).get("mode") == "layers":
+        if {"body_force_probe", "basal_segment_load"} & set(effects):
+            raise SceneError("construction.mode = 'layers' cannot be combined with a probe or a basal segment yet "
+                             "(both use the solver's second load factor)")
+        if "domain" in scene:
+            raise SceneError("construction.mode = 'layers' pours a pile; not available with domain.msh")
+        if "plasticity" not in effects:
+            raise SceneError("construction.mode = 'layers' needs plasticity (an elastic pile does not remember "
+                             "how it was built)")
+        scene["construction"].setdefault("layers", 5)
+        scene["construction"].setdefault("steps_per_layer", 2)
+    elif "construction" in scene:
+        for key in ("layers", "steps_per_layer"):
+            if key in scene["construction"]:
+                raise SceneError(f"construction.{key} is used only with construction.mode = 'layers'")
     if "start_from" in scene and "scene" not in scene["start_from"]:
         raise SceneError("start_from.scene is required")
     loads = scene.get("loads", {})

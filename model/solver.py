@@ -41,7 +41,10 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from . import fem_compat as fc
-from .material import ELASTIC, MohrCoulomb, equivalent_plastic_strain
+from .material import ELASTIC, MohrCoulomb, ReturnResult, equivalent_plastic_strain
+
+#: stiffness of material not yet placed (layer-by-layer construction), relative to C
+SOFT_FILLER = 1e-6
 
 
 class SolveFailed(RuntimeError):
@@ -168,7 +171,8 @@ class ElastoplasticSolver:
     def __init__(self, domain, facet_tags, material: MohrCoulomb, dirichlet: list[DirichletSpec],
                  unit_weight: float = 1.0, degree: int = 2, settings: NewtonSettings | None = None,
                  log: Callable[[str], None] | None = None, elastic_only: bool = False,
-                 tractions: list | None = None, gravity: bool = True, probe: ProbeLoad | None = None):
+                 tractions: list | None = None, gravity: bool = True, probe: ProbeLoad | None = None,
+                 construction: bool = False):
         self.domain = domain
         self.comm = domain.comm
         self.material = material
@@ -183,6 +187,11 @@ class ElastoplasticSolver:
         self.viscous_ratio = None  # Duvaut-Lions beta during continuation (None: inviscid)
         self.gravity = bool(gravity) and unit_weight != 0.0
         self.probe = probe if probe else None
+        # layer-by-layer construction (start_layer / finish_layer): gravity acts on the placed
+        # material (weight 1), the layer being placed is the probe load, the rest is soft
+        self.construction = bool(construction)
+        if self.construction and (self.probe is not None or not self.gravity):
+            raise ValueError("construction uses the probe factor for the layer being placed: no probe, and gravity on")
         if not self.gravity and not tractions and self.probe is None:
             raise ValueError("no load: gravity is off and there are no tractions and no probe")
         # c = 0 under gravity alone: the solution is homogeneous of degree 1 in the load
@@ -215,6 +224,8 @@ class ElastoplasticSolver:
         self.plastic_n = np.zeros(shape[:2], dtype=bool)
         self.tangent_n = np.broadcast_to(self.stiffness, shape + (4,)).copy()
         self.u_saved = self.u.x.array.copy()     # displacement of the converged state
+        # material present at each point (all of it, unless the body is built in layers)
+        self.placed = np.full(shape[:2], not self.construction)
         self._result = None
         self._scatter(self.stress_n, self.tangent_n)
 
@@ -232,7 +243,16 @@ class ElastoplasticSolver:
             ds = fc.measure_ds(domain, facet_tags, quadrature_degree=2 * degree + 2)
             return [ufl.dot(t(x, normal), v) * ds(int(tag)) for tags, t in loads for tag in tags]
 
-        main_terms = [ufl.dot(ufl.as_vector([0.0, -self.unit_weight]), v) * dx] if self.gravity else []
+        gravity_vector = ufl.as_vector([0.0, -self.unit_weight])
+        if self.construction:
+            W_weight = fc.quadrature_space(domain, self.quadrature_degree, 1)
+            self.cell_dofs_weight = fc.quadrature_cell_dofs(W_weight)
+            self.placed_weight = fc.new_function(W_weight, "placed")     # 1 where material is placed
+            self.layer_weight = fc.new_function(W_weight, "layer")       # 1 in the layer being placed
+            main_terms = [self.placed_weight[0] * ufl.dot(gravity_vector, v) * dx]
+            self.probe = ProbeLoad(body_force=lambda x: self.layer_weight[0] * gravity_vector)
+        else:
+            main_terms = [ufl.dot(gravity_vector, v) * dx] if self.gravity else []
         main_terms += surface_terms(tractions or [])
         probe_terms = []
         if self.probe is not None:
@@ -240,9 +260,11 @@ class ElastoplasticSolver:
                 probe_terms.append(ufl.dot(self.probe.body_force(x), v) * dx)
             probe_terms += surface_terms(self.probe.tractions)
         #: the integrals of the residual, by name: what this problem assembles
-        self.residual_terms = ["internal"] + (["gravity"] if self.gravity else []) \
+        self.residual_terms = ["internal"] + (["gravity"] if self.gravity and not self.construction else []) \
+            + (["gravity:placed", "gravity:layer"] if self.construction else []) \
             + [f"traction:{tag}" for tags, _ in (tractions or []) for tag in tags] \
-            + (["probe:body"] if self.probe is not None and self.probe.body_force is not None else []) \
+            + (["probe:body"] if self.probe is not None and self.probe.body_force is not None
+               and not self.construction else []) \
             + ([f"probe:traction:{tag}" for tags, _ in self.probe.tractions for tag in tags]
                if self.probe is not None else [])
         residual = internal
@@ -343,7 +365,10 @@ class ElastoplasticSolver:
         strain = self._current_strain()
         trial = self.stress_n + (strain - self.strain_n) @ self.stiffness.T
         shape = trial.shape
-        if self.elastic_only:
+        if self.construction and not self.placed.all():
+            # (no Duvaut-Lions blend here: run.py switches continuation off for construction)
+            stress, tangent, self._result = self._update_partly_placed(trial, strain)
+        elif self.elastic_only:
             stress, tangent = trial, np.broadcast_to(self.stiffness, shape + (4,))
             self._result = None
         else:
@@ -360,6 +385,63 @@ class ElastoplasticSolver:
         self._strain, self._stress, self._tangent = strain, stress, tangent
         self._scatter(stress, tangent)
         self.timings.constitutive_update += time.perf_counter() - t0
+
+    def _update_partly_placed(self, trial, strain):
+        """Return map at the placed points only; the material not yet placed is a soft
+        elastic filler, sigma = SOFT C (eps - eps_n) (its stress stays ~1e-6 of the
+        pile's), so it carries no load and does not constrain the placed layers."""
+        placed = self.placed.reshape(-1)
+        flat = trial.reshape(-1, 4)
+        stress = np.empty_like(flat)
+        tangent = np.empty((flat.shape[0], 4, 4))
+        soft = ~placed
+        stress[soft] = SOFT_FILLER * ((strain - self.strain_n).reshape(-1, 4)[soft] @ self.stiffness.T)
+        tangent[soft] = SOFT_FILLER * self.stiffness
+        if self.elastic_only:
+            stress[placed], tangent[placed] = flat[placed], self.stiffness
+            return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), None
+        self.counters.return_map_points += int(placed.sum())
+        result = self.material.return_map(flat[placed])
+        stress[placed], tangent[placed] = result.stress, result.tangent
+        return_type = np.full(flat.shape[0], ELASTIC, dtype=result.return_type.dtype)
+        return_type[placed] = result.return_type
+        increment = np.zeros_like(flat)
+        increment[placed] = result.plastic_strain_increment
+        full = ReturnResult(stress=stress, tangent=tangent, return_type=return_type,
+                            plastic_strain_increment=increment)
+        return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), full
+
+    # ------------------------------------------------------------- construction
+    def start_layer(self, layer_mask: np.ndarray) -> int:
+        """Place the material at the quadrature points ``layer_mask`` (cells, points) from
+        the current converged state: unstressed, strain measured from now on; its weight
+        is then ramped by ``solve(steps, load="probe")``. Returns the points placed."""
+        new = np.asarray(layer_mask, dtype=bool) & ~self.placed
+        self.strain_n[new] = self._current_strain()[new]
+        self.stress_n[new] = 0.0
+        self.tangent_n[new] = self.stiffness
+        self.placed |= new
+        fc.set_quadrature_values(self.layer_weight, self.cell_dofs_weight, new[..., None].astype(float))
+        self.probe_factor.value = 0.0
+        self.reached_probe_factor = 0.0
+        self._assemble_unit_loads()
+        self._restore(float(self.load_factor.value))
+        return int(self.comm.allreduce(int(new[: fc.num_owned_cells(self.domain)].sum()), op=MPI.SUM))
+
+    def finish_layer(self) -> None:
+        """The layer's weight (probe factor 1) becomes part of the placed weight."""
+        if self.reached_probe_factor != 1.0:
+            raise RuntimeError("finish_layer before the layer's weight was fully applied")
+        fc.set_quadrature_values(self.placed_weight, self.cell_dofs_weight, self.placed[..., None].astype(float))
+        fc.set_quadrature_values(self.layer_weight, self.cell_dofs_weight, np.zeros(self.placed.shape + (1,)))
+        self.probe_factor.value = 0.0
+        self.reached_probe_factor = 0.0
+        self._assemble_unit_loads()
+
+    def quadrature_points(self) -> np.ndarray:
+        """Coordinates (cells, points, 2) of every local quadrature point."""
+        x_expr = fc.expression(ufl.SpatialCoordinate(self.domain), self.points)
+        return fc.eval_expression(x_expr, self.cells).reshape(len(self.cells), self.n_points, 2)
 
     # -------------------------------------------------------------------- Newton
     def _assemble_residual(self):
