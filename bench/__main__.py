@@ -58,7 +58,7 @@ def main(argv=None) -> int:
             study()
         elif stage == "targets":
             from .targets import targets
-            targets(1500 if q else 20000, replica=not q)
+            targets(1500 if q else 20000, replica=True)
         elif stage == "plots":
             from .plots import save_all
             save_all()

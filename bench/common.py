@@ -273,7 +273,8 @@ class _FirstCut(Exception):
 
 
 def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=False, settings=None,
-                material=None, profile: str | None = None, ksp_hook=None, stop_at_first_cut=False) -> dict:
+                material=None, profile: str | None = None, ksp_hook=None, stop_at_first_cut=False,
+                verbose=False) -> dict:
     """One fresh solver on ``problem``'s mesh, solved; the instrumented time split.
 
     ``seconds`` is ``solver.timings.total`` (the load-stepping loop: every assembly,
@@ -296,9 +297,11 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
         ksp_hook(solver)
     solver.bench_material.reset()
     steps = 1 if elastic_only and steps is None else (steps or problem.problem.steps)
-    if stop_at_first_cut:
+    if stop_at_first_cut or verbose:
         def log(line):
-            if line.startswith("step cut"):
+            if verbose:
+                say("   solver:", line.strip())
+            if stop_at_first_cut and line.startswith("step cut"):
                 raise _FirstCut(line)
         solver.log = log
     before = _petsc_events()

@@ -23,7 +23,8 @@ from .common import (DEFAULT_SCENES, Problem, fit_exponent, median, mesh_overrid
 
 # ----------------------------------------------------------------- (b), (c)
 def plastic_vs_elastic(scene: str, overrides=(), repeats=3, plastic_repeats=None, record_trials=False,
-                       settings=None, profile=None, problem=None, stop_at_first_cut=False) -> dict:
+                       settings=None, profile=None, problem=None, stop_at_first_cut=False,
+                       verbose=False) -> dict:
     """Interleaved elastic / plastic solves on one mesh. Ratio i = plastic_i / elastic_i,
     each elastic solve measured just before its plastic partner; one extra elastic solve
     closes the sequence (so every plastic solve has an elastic neighbour on both sides)."""
@@ -35,7 +36,8 @@ def plastic_vs_elastic(scene: str, overrides=(), repeats=3, plastic_repeats=None
             elastic.append(timed_solve(pr, elastic_only=True))
         if i < plastic_repeats:
             run = timed_solve(pr, record_trials=record_trials and i == 0, settings=settings,
-                              profile=profile if i == 0 else None, stop_at_first_cut=stop_at_first_cut)
+                              profile=profile if i == 0 else None, stop_at_first_cut=stop_at_first_cut,
+                              verbose=verbose)
             if "_trials" in run:
                 trials = run.pop("_trials")
             plastic.append(run)

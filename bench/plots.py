@@ -288,15 +288,44 @@ def fig_targets(tg):
     return fig
 
 
+def fig_targets_profile(tg):
+    """Where the time of each target case goes: the instrumented split of its plastic
+    solve (shares of ``timings.total``), with Newton iterations and return-map calls."""
+    cases = list(tg["cases"])
+    fig, ax = plt.subplots(figsize=(10, 1.2 + 0.9 * len(cases)))
+    cmap = plt.get_cmap("tab10")
+    for i, c in enumerate(cases):
+        d = tg["cases"][c]
+        frac = d.get("split_fraction") or {}
+        left = 0.0
+        for k, name in enumerate(SPLIT_ORDER):
+            v = 100 * frac.get(name, 0.0)
+            ax.barh(i, v, left=left, color=cmap(k), label=name if i == 0 else None)
+            if v > 4:
+                ax.text(left + v / 2, i, f"{v:.0f}", ha="center", va="center", fontsize=8, color="white")
+            left += v
+    ax.set_yticks(range(len(cases)), [
+        f"{c}\n{tg['cases'][c]['cells']} cells, {tg['cases'][c]['newton_iterations_total']} its, "
+        f"{tg['cases'][c]['return_map']['calls']} return maps, {tg['cases'][c]['timings']['total']:.1f} s"
+        + ("" if tg["cases"][c]["converged"] else " (failed)") for c in cases], fontsize=7)
+    ax.set_xlabel("share of the plastic solve (%)")
+    ax.set_xlim(0, 100)
+    ax.invert_yaxis()
+    ax.legend(ncol=5, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.25))
+    fig.tight_layout()
+    return fig
+
+
 def save_all(quick_mode=None):
     d = results_dir(quick_mode)
     made = []
     loaders = {
         "throughput": fig_throughput, "newton_split": fig_newton_split, "scaling": fig_scaling, "mpi": fig_mpi,
-        "targets": fig_targets,
+        "targets": fig_targets, "targets_profile": fig_targets_profile,
     }
+    source = {"targets_profile": "targets"}
     for name, fn in loaders.items():
-        data = read_json(name, quick_mode)
+        data = read_json(source.get(name, name), quick_mode)
         if data:
             fig = fn(data)
             fig.savefig(d / f"{name}.png", dpi=120)

@@ -68,6 +68,21 @@ def summary_text(quick_mode=None) -> str:
         out.append(table(["case", "cells", "converged", *[f"{k} (<= {tg['limits'][k]:g})" for k in keys]],
                          [[c, d["cells"], d["converged"], *(f"{_f(d['measured'][k])} {'ok' if d['met'][k] else 'MISSED'}"
                                                            for k in keys)] for c, d in tg["cases"].items()]))
+        for c, d in tg["cases"].items():
+            fy = d.get("first_yield") or {}
+            sf = d.get("split_fraction") or {}
+            lu = sum(sf.get(k, 0.0) for k in ("LU symbolic", "LU numeric", "LU triangular solves", "linear other"))
+            asm = sf.get("residual assembly", 0.0) + sf.get("Jacobian assembly", 0.0)
+            out.append(f"  {c}: {d['newton_iterations_total']} Newton its (first step {d['first_step_iterations']}), "
+                       f"{d['return_map']['calls']} return maps, line search backtracked "
+                       f"{d['line_search']['backtracked']}/{d['line_search']['calls']}; time: linear solve "
+                       f"{100 * lu:.0f} %, return map {100 * sf.get('return map', 0.0):.0f} %, assembly "
+                       f"{100 * asm:.0f} %; first yield at load factor {_f(fy.get('first_yield_load_factor'))} "
+                       f"(c = {fy.get('cohesion')}): {fy.get('predicted_elastic_steps')} of {fy.get('steps')} "
+                       f"steps elastic by the elastic solution, {d['measured']['elastic_steps']} measured"
+                       + ("" if d.get("projected_failing_solve_in_elastic_solves") is None else
+                          f"; stopped at the first step cut, whole failing solve ~ "
+                          f"{d['projected_failing_solve_in_elastic_solves']:.0f} elastic solves"))
         rep = tg.get("step_cut_replica")
         if rep and "ratio_min" in rep:
             out.append(f"step cut replica ({rep['cells']} cells): halved attempt / first attempt residuals in "

@@ -9,16 +9,19 @@ Targets (all measured in one process, on one mesh):
    quadrature point at yield; failed attempts are reported separately);
 3. constitutive update <= 15 % of the solve time (``timings.constitutive_update /
    timings.total``);
-4. no purely elastic load steps (accepted steps with no point at yield).
+4. no purely elastic load steps (accepted steps with no point at yield). With c = 0 (the
+   default scenes) the first-yield load factor is 0 and there are none; a case with
+   c = COHESION > 0 counts them against the first-yield load factor computed from one
+   elastic solve (``first_yield``), which the solver does not use yet.
 
 At repose with psi = 0 the solve does not converge on the default and finer meshes (it
-does on very coarse ones). It is run with the scene's own Newton settings and stopped at
-its first step cut (``timed_solve(stop_at_first_cut=True)``): that first attempt holds
+does on very coarse ones). Every case is run with the scene's own Newton settings and
+stopped at its first step cut (``timed_solve(stop_at_first_cut=True)``): that first attempt holds
 the homogeneous-problem Newton rounds (up to ``max_step_cuts`` more rounds of
 ``max_iterations``) and the whole viscoplastic continuation. With c = 0 the problem is
 homogeneous of degree 1 in the load, so from the unloaded state a halved increment is the
 same problem scaled by 1/2 and every one of the ``max_step_cuts`` cuts would replay that
-attempt exactly (``step_cut_replica`` checks this on the same mesh with plain Newton and
+attempt exactly (``step_cut_replica`` checks this on a ~1.5k-cell mesh with plain Newton and
 one cut: the residual histories differ by the factor 1/2 throughout). The full failing
 solve therefore costs ``max_step_cuts + 1`` times the measured attempt. The same
 targets are measured for psi = phi = 30 at repose and for psi = 0 below repose.
@@ -31,13 +34,18 @@ cost; ``first_step_iterations`` is the informative number.
 from __future__ import annotations
 
 import copy
+import math
 import pstats
 
 import numpy as np
 
-from .common import Problem, median, mesh_overrides, quick, results_dir, say, split_of, write_json
+from .common import Problem, median, mesh_overrides, quick, results_dir, say, split_of, timed_solve, write_json
 from .perf import plastic_vs_elastic, scale_for_cells
 
+#: cohesion (units of rho g H) of the case that measures the elastic steps of a c > 0 ramp
+COHESION = 0.02
+#: cells of the mesh on which the step-cut replay of a c = 0 solve is checked
+REPLICA_CELLS = 1500
 LIMITS = {"cost_in_elastic_solves": 8.0, "median_iterations_per_plastic_step": 5.0,
           "constitutive_share": 0.15, "elastic_steps": 0}
 
@@ -112,13 +120,50 @@ def _history_ratio(pr, settings):
             "compared": m}
 
 
+def first_yield(pr, steps: int) -> dict:
+    """The load factor of first yield from one linear elastic solve, and how many of the
+    ``steps`` equal load steps of a linear ramp would be purely elastic.
+
+    The elastic stress is linear in the load factor, sigma(lambda) = lambda sigma_e, and
+    the Mohr-Coulomb yield function is f(s) = g(s) - 2 c cos(phi) with g positively
+    homogeneous of degree 1, so f(lambda sigma_e) = f(0) + lambda (f(sigma_e) - f(0)) and
+    a point first yields at lambda = -f(0) / (f(sigma_e) - f(0)). With c = 0, f(0) = 0
+    and lambda_y = 0 (the apex region yields at once). The solver does not use this (yet):
+    it ramps from 0, and every step below lambda_y is a wasted elastic solve."""
+    from model import fem_compat as fc
+    s = pr.solver(elastic_only=True)
+    s.solve(1)
+    n_owned = fc.num_owned_cells(s.domain)
+    stress = np.asarray(s.stress_n[:n_owned]).reshape(-1, 4)
+    mat = pr.problem.material
+    f0 = float(mat.yield_function(np.zeros((1, 4)))[0])
+    g = mat.yield_function(stress) - f0
+    lam = np.where(g > 0, -f0 / np.where(g > 0, g, 1.0), np.inf)
+    lam_y = max(0.0, pr.comm.allreduce(float(lam.min()) if lam.size else math.inf, op=_mpi_min()))
+    s.ksp.destroy()
+    s.A.destroy()
+    elastic_steps = sum(1 for k in range(1, steps + 1) if k / steps <= lam_y * (1 - 1e-12))
+    return {"cohesion": mat.cohesion, "first_yield_load_factor": lam_y, "steps": steps,
+            "predicted_elastic_steps": elastic_steps}
+
+
+def _mpi_min():
+    from mpi4py import MPI
+    return MPI.MIN
+
+
 def targets(target_cells=None, replica=True) -> dict:
     q = quick()
     target_cells = target_cells or (5000 if q else 20000)
     # the failing case last: a PETSc error inside KSPSolve (MUMPS on a singular tangent)
     # leaves PETSc's event log unbalanced, and the LU split of later solves would read 0
-    cases = [("at-repose psi=phi=30", "at-repose", [], False),
-             ("below-repose psi=0", "below-repose", ["material.dilatancy_deg=0"], False),
+    # every case stops at its first step cut: with c = 0 the only hard step is the first,
+    # from the unloaded state, where a cut is an exact replay of the failed attempt
+    # c > 0 (not homogeneous: step cuts are real, so it is not stopped): the purely elastic
+    # steps of a ramp from 0, against the first-yield load factor of the elastic solution
+    cases = [("at-repose psi=phi=30", "at-repose", [], True),
+             ("below-repose psi=0", "below-repose", ["material.dilatancy_deg=0"], True),
+             (f"at-repose c={COHESION:g} psi=phi=30", "at-repose", [f"material.cohesion={COHESION:g}"], False),
              ("at-repose psi=0", "at-repose", ["material.dilatancy_deg=0"], True)]
     out = {"target_cells": target_cells, "limits": LIMITS, "cases": {}}
     from model.pile_problem import mesh_spec_from_scene
@@ -131,8 +176,11 @@ def targets(target_cells=None, replica=True) -> dict:
         pr = Problem(scene, ov)
         settings = copy.deepcopy(pr.problem.newton)
         prof = results_dir() / f"targets-{label.replace(' ', '_').replace('=', '')}.prof"
-        r = plastic_vs_elastic(scene, ov, repeats=3, plastic_repeats=1, settings=settings, profile=str(prof),
-                               problem=pr, stop_at_first_cut=stop)
+        # the targets from an unprofiled solve (cProfile slows the Python-heavy return map
+        # more than the compiled assembly and LU); the function-level profile is a second
+        # solve, skipped where it would double a long failing solve (full size, psi = 0)
+        r = plastic_vs_elastic(scene, ov, repeats=3, plastic_repeats=1, settings=settings,
+                               problem=pr, stop_at_first_cut=stop, verbose=True)
         ev = _evaluate(r)
         first = ev["iterations_per_attempt"][0] if ev["iterations_per_attempt"] else None
         ev["first_step_iterations"] = first
@@ -141,16 +189,31 @@ def targets(target_cells=None, replica=True) -> dict:
         # every cut replays the attempt (homogeneity): the whole failing solve would cost
         ev["projected_failing_solve_in_elastic_solves"] = (
             (settings.max_step_cuts + 1) * ev["measured"]["cost_in_elastic_solves"] if stopped else None)
-        ev.update({"scene": scene, "overrides": ov, "scale": scale,
-                   "max_step_cuts": settings.max_step_cuts, "profile_file": prof.name,
-                   "profile_top_tottime": _profile_top(prof)})
+        ev["first_yield"] = first_yield(pr, pr.problem.steps)
+        ev.update({"scene": scene, "overrides": ov, "scale": scale, "max_step_cuts": settings.max_step_cuts})
+        if q or r["plastic"]["converged"]:
+            run_p = timed_solve(pr, settings=settings, profile=str(prof), stop_at_first_cut=stop)
+            ev.update({"profile_file": prof.name, "profile_top_tottime": _profile_top(prof),
+                       "profiled_seconds": run_p["seconds"],
+                       "profile_overhead": run_p["seconds"] / r["plastic_seconds"][0]})
+        else:
+            ev.update({"profile_file": None, "profile_top_tottime": None,
+                       "profile_note": "no cProfile run (it would repeat the long failing solve); "
+                                       "split_fraction is the profile"})
         out["cases"][label] = ev
         say(f"targets {label}: {ev['cells']} cells, converged {ev['converged']}, measured {ev['measured']}")
     # every step cut of a c = 0 solve from the unloaded state replays the failed attempt:
     # plain Newton (no continuation), one cut, on the psi = 0 target mesh (pr, last case)
-    settings = copy.deepcopy(pr.problem.newton)
-    settings.max_step_cuts, settings.viscous_continuation = 1, "never"
-    out["step_cut_replica"] = None if not replica else {"cells": pr.cells, **(_history_ratio(pr, settings) or
-                                                      {"note": "Newton converged: no cut to compare"})}
+    # plain Newton (no continuation), one cut, on a ~REPLICA_CELLS mesh (homogeneity does not
+    # depend on the mesh; on the 20k target mesh this check alone would take minutes)
+    if replica:
+        scale = scale_for_cells("at-repose", REPLICA_CELLS / calibration)
+        pr = Problem("at-repose", [*mesh_overrides(scale), "material.dilatancy_deg=0"])
+        settings = copy.deepcopy(pr.problem.newton)
+        settings.max_step_cuts, settings.viscous_continuation = 1, "never"
+        out["step_cut_replica"] = {"cells": pr.cells, **(_history_ratio(pr, settings) or
+                                                          {"note": "Newton converged: no cut to compare"})}
+    else:
+        out["step_cut_replica"] = None
     write_json("targets", out)
     return out
