@@ -167,7 +167,7 @@ def _short(r):
     return txt
 
 
-def fig_pareto(acc, metrics=("combined", "stress_l2", "plastic_fraction", "wedge_tilt")):
+def fig_pareto(acc, metrics=("combined", "stress_l2", "wedge_k", "wedge_tilt")):
     from matplotlib.ticker import LogFormatter
     scenes = list(acc["scenes"])
     metrics = [m for m in metrics if any(r["errors"].get(m) is not None for s in scenes

@@ -184,6 +184,10 @@ def targets(target_cells=None, replica=True) -> dict:
         ev = _evaluate(r)
         first = ev["iterations_per_attempt"][0] if ev["iterations_per_attempt"] else None
         ev["first_step_iterations"] = first
+        # the first accepted step with a point at yield (else, for a failed solve, the first attempt)
+        ev["first_plastic_step_iterations"] = next(
+            (it for it, st in zip(ev["iterations_per_accepted_step"], ev["step_plastic"]) if st["plastic_points"] > 0),
+            first)
         stopped = r["plastic"]["stopped_at_first_cut"]
         ev["stopped_at_first_cut"] = stopped
         # every cut replays the attempt (homogeneity): the whole failing solve would cost

@@ -10,3 +10,5 @@ chapters:
   - file: 05-scaling-form
   - file: 06-hard-cases
   - file: 07-reproducibility
+  - file: accuracy-cost
+    title: What accuracy costs
