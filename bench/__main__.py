@@ -58,7 +58,9 @@ def main(argv=None) -> int:
             study()
         elif stage == "targets":
             from .targets import targets
-            targets(1500 if q else 20000, replica=True)
+            # BENCH_TARGET_CASES=repose-psi0,... runs some cases (merged into targets.json);
+            # BENCH_TARGET_REPLICA=0 skips the step-cut replay check
+            targets(1500 if q else 20000, replica=os.environ.get("BENCH_TARGET_REPLICA", "1") != "0")
         elif stage == "plots":
             from .plots import save_all
             save_all()

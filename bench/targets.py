@@ -35,11 +35,13 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import pstats
 
 import numpy as np
 
-from .common import Problem, median, mesh_overrides, quick, results_dir, say, split_of, timed_solve, write_json
+from .common import (Problem, median, mesh_overrides, quick, read_json, results_dir, say, split_of, timed_solve,
+                     write_json)
 from .perf import plastic_vs_elastic, scale_for_cells
 
 #: cohesion (units of rho g H) of the case that measures the elastic steps of a c > 0 ramp
@@ -152,23 +154,45 @@ def _mpi_min():
     return MPI.MIN
 
 
-def targets(target_cells=None, replica=True) -> dict:
+#: case ids (``BENCH_TARGET_CASES=id,id``, or ``targets(cases=...)``) -> labels, in run order
+CASE_IDS = {"repose-phi": "at-repose psi=phi=30", "below-psi0": "below-repose psi=0",
+            "repose-c": f"at-repose c={COHESION:g} psi=phi=30", "repose-psi0": "at-repose psi=0"}
+
+
+def targets(target_cells=None, replica=True, cases=None) -> dict:
+    """All cases (``cases=None``), or the listed case ids merged into the existing
+    targets.json of the same size (the others kept as they were measured). The JSON is
+    written after every case, so an interrupted run keeps what it measured."""
     q = quick()
     target_cells = target_cells or (5000 if q else 20000)
+    if cases is None and os.environ.get("BENCH_TARGET_CASES", "").strip():
+        cases = [c.strip() for c in os.environ["BENCH_TARGET_CASES"].split(",") if c.strip()]
+    unknown = [c for c in (cases or []) if c not in CASE_IDS]
+    if unknown:
+        raise ValueError(f"unknown target case(s) {unknown}; choose from {list(CASE_IDS)}")
+    wanted = None if cases is None else {CASE_IDS[c] for c in cases}
     # the failing case last: a PETSc error inside KSPSolve (MUMPS on a singular tangent)
     # leaves PETSc's event log unbalanced, and the LU split of later solves would read 0
     # every case stops at its first step cut: with c = 0 the only hard step is the first,
     # from the unloaded state, where a cut is an exact replay of the failed attempt
     # c > 0 (not homogeneous: step cuts are real, so it is not stopped): the purely elastic
     # steps of a ramp from 0, against the first-yield load factor of the elastic solution
-    cases = [("at-repose psi=phi=30", "at-repose", [], True),
-             ("below-repose psi=0", "below-repose", ["material.dilatancy_deg=0"], True),
-             (f"at-repose c={COHESION:g} psi=phi=30", "at-repose", [f"material.cohesion={COHESION:g}"], False),
-             ("at-repose psi=0", "at-repose", ["material.dilatancy_deg=0"], True)]
+    all_cases = [("at-repose psi=phi=30", "at-repose", [], True),
+                 ("below-repose psi=0", "below-repose", ["material.dilatancy_deg=0"], True),
+                 (f"at-repose c={COHESION:g} psi=phi=30", "at-repose", [f"material.cohesion={COHESION:g}"], False),
+                 ("at-repose psi=0", "at-repose", ["material.dilatancy_deg=0"], True)]
     out = {"target_cells": target_cells, "limits": LIMITS, "cases": {}}
+    if wanted is not None:
+        old = read_json("targets")
+        if old and old.get("target_cells") == target_cells:
+            out["cases"] = {k: v for k, v in old["cases"].items() if k not in wanted}
+            out["step_cut_replica"] = old.get("step_cut_replica")
     from model.pile_problem import mesh_spec_from_scene
     from model.scene import load_scene
-    for label, scene, extra, stop in cases:
+    calibration = None
+    for label, scene, extra, stop in all_cases:
+        if wanted is not None and label not in wanted:
+            continue
         base = Problem(scene)
         calibration = base.cells / mesh_spec_from_scene(load_scene(scene)).estimated_cells()
         scale = scale_for_cells(scene, target_cells / calibration)
@@ -205,19 +229,23 @@ def targets(target_cells=None, replica=True) -> dict:
                        "profile_note": "no cProfile run (it would repeat the long failing solve); "
                                        "split_fraction is the profile"})
         out["cases"][label] = ev
+        out["cases"] = {lab: out["cases"][lab] for lab, *_ in all_cases if lab in out["cases"]}  # run order
+        write_json("targets", out)
         say(f"targets {label}: {ev['cells']} cells, converged {ev['converged']}, measured {ev['measured']}")
     # every step cut of a c = 0 solve from the unloaded state replays the failed attempt:
     # plain Newton (no continuation), one cut, on the psi = 0 target mesh (pr, last case)
     # plain Newton (no continuation), one cut, on a ~REPLICA_CELLS mesh (homogeneity does not
     # depend on the mesh; on the 20k target mesh this check alone would take minutes)
     if replica:
+        base = Problem("at-repose")
+        calibration = base.cells / mesh_spec_from_scene(load_scene("at-repose")).estimated_cells()
         scale = scale_for_cells("at-repose", REPLICA_CELLS / calibration)
         pr = Problem("at-repose", [*mesh_overrides(scale), "material.dilatancy_deg=0"])
         settings = copy.deepcopy(pr.problem.newton)
         settings.max_step_cuts, settings.viscous_continuation = 1, "never"
         out["step_cut_replica"] = {"cells": pr.cells, **(_history_ratio(pr, settings) or
                                                           {"note": "Newton converged: no cut to compare"})}
-    else:
+    elif "step_cut_replica" not in out:
         out["step_cut_replica"] = None
     write_json("targets", out)
     return out
