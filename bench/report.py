@@ -73,7 +73,7 @@ def summary_text(quick_mode=None) -> str:
             sf = d.get("split_fraction") or {}
             lu = sum(sf.get(k, 0.0) for k in ("LU symbolic", "LU numeric", "LU triangular solves", "linear other"))
             asm = sf.get("residual assembly", 0.0) + sf.get("Jacobian assembly", 0.0)
-            out.append(f"  {c}: {d['newton_iterations_total']} Newton its (first step {d['first_step_iterations']}), "
+            out.append(f"  {c}: {d['newton_iterations_total']} Newton its (first plastic step {d.get('first_plastic_step_iterations', d['first_step_iterations'])}), "
                        f"{d['return_map']['calls']} return maps, line search backtracked "
                        f"{d['line_search']['backtracked']}/{d['line_search']['calls']}; time: linear solve "
                        f"{100 * lu:.0f} %, return map {100 * sf.get('return map', 0.0):.0f} %, assembly "
