@@ -1,4 +1,4 @@
-"""What book/accuracy-cost.md reads: the benchmark JSON, or a QUICK study run on the spot.
+"""What book/08-accuracy-cost.md reads: the benchmark JSON, or a QUICK study run on the spot.
 
 ``load(quick_build)``:
 

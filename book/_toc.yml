@@ -10,4 +10,5 @@ chapters:
   - file: 05-scaling-form
   - file: 06-hard-cases
   - file: 07-experiments
+  - file: 08-accuracy-cost
   - file: 09-reproducibility
