@@ -237,8 +237,10 @@ def _pour_in_layers(solver, problem, construction, say):
     layers = []
     for k in range(1, n + 1):
         height = spec.height * k / n
-        under = x[..., 1] <= height - np.abs(x[..., 0]) * slope + 1e-12 * spec.height if k < n else \
-            np.ones(x.shape[:2], dtype=bool)
+        # whole cells, by their centroid (the mean of their quadrature points)
+        centre = x.mean(axis=1)
+        under_cell = centre[:, 1] <= height - np.abs(centre[:, 0]) * slope if k < n else np.ones(len(x), dtype=bool)
+        under = np.repeat(under_cell[:, None], x.shape[1], axis=1)
         before = len(solver.steps)
         placed = solver.start_layer(under)
         solver.solve(steps, target=1.0, load="probe")

@@ -44,7 +44,7 @@ from . import fem_compat as fc
 from .material import ELASTIC, MohrCoulomb, ReturnResult, equivalent_plastic_strain
 
 #: stiffness of material not yet placed (layer-by-layer construction), relative to C
-SOFT_FILLER = 1e-6
+SOFT_FILLER = 1e-4
 
 
 class SolveFailed(RuntimeError):

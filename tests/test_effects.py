@@ -327,3 +327,53 @@ def test_steep_cohesive_pile_reports_its_collapse_load_factor(tmp_path):
     assert math.isfinite(summary["failure"]["residual_stalled_at"])
     assert "Newton failed at load factor" in proc.stderr and "Traceback" not in proc.stderr
     assert (out / "stress_qp.npz").exists()
+
+
+# ------------------------------------------------------------------ construction
+LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]
+
+
+def test_one_layer_is_switch_on(tmp_path):
+    """Pouring the pile in one layer is the switch-on loading (same increments)."""
+    switch, a = _run("below-repose", [], tmp_path, "switch")
+    one, b = _run("below-repose", LAYERS + ["construction.layers=1", "construction.steps_per_layer=5"], tmp_path, "one")
+    sa, sb = (np.load(f / "stress_qp.npz")["stress"] for f in (a, b))
+    assert np.abs(sa - sb).max() <= 1e-10 * np.abs(sa).max()
+    assert one["construction"]["layers"][0]["points_placed"] == switch["mesh"]["quadrature_points"]
+    assert one["work"]["residual_terms"] == ["internal", "gravity:placed", "gravity:layer"]
+
+
+def test_pouring_in_layers_changes_the_stresses_and_only_maps_placed_points(tmp_path):
+    switch, a = _run("below-repose", [], tmp_path, "switch")
+    layered, b = _run("below-repose", LAYERS + ["construction.layers=3"], tmp_path, "three")
+    assert layered["converged"] and layered["equilibrium"]["relative_error"] < 1e-8
+    placed = [layer["points_placed"] for layer in layered["construction"]["layers"]]
+    assert sum(placed) == switch["mesh"]["quadrature_points"] and all(p > 0 for p in placed)
+    sa, sb = (np.load(f / "stress_qp.npz")["stress"] for f in (a, b))
+    # the construction history matters (measured: 4 % in L2 with 4 layers on this mesh)
+    assert np.linalg.norm(sa - sb) > 0.01 * np.linalg.norm(sa)
+
+
+def test_return_map_runs_on_placed_points_only():
+    from meshes.pile import pile_msh_path
+    from model import fem_compat as fc
+    from model.pile_problem import problem_from_scene
+    from model.solver import ElastoplasticSolver
+
+    problem = problem_from_scene(load_scene("below-repose", TINY))
+    domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    solver = ElastoplasticSolver(domain, tags, problem.material, list(problem.supports), construction=True)
+    x = solver.quadrature_points()
+    layer = x[..., 1] < 0.3
+    solver.start_layer(layer)
+    before = solver.counters.return_map_points
+    solver.constitutive_update()
+    assert solver.counters.return_map_points - before == int(layer.sum()) < layer.size
+
+
+def test_layers_are_refused_with_experiments():
+    with pytest.raises(SceneError, match="cannot be combined with a probe"):
+        load_scene("surface-probe", ['effects=["gravity", "plasticity", "body_force_probe", "construction"]',
+                                     "construction.mode=layers"])
+    with pytest.raises(SceneError, match="only with construction.mode = 'layers'"):
+        load_scene("below-repose", ['effects=["gravity", "plasticity", "construction"]', "construction.layers=3"])
