@@ -304,7 +304,8 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  unit_weight=problem.unit_weight, degree=problem.degree,
                                  settings=problem.newton, log=say, elastic_only=not problem.plastic,
-                                 gravity=problem.gravity, probe=probe_load, construction=layered)
+                                 gravity=problem.gravity, probe=probe_load, construction=layered,
+                                 filler_stiffness=scene["construction"]["filler_stiffness"] if layered else None)
     sizes = solver.mesh_sizes()
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "

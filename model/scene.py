@@ -65,7 +65,9 @@ start_from.set             its overrides (list of "section.key=value")
 construction.mode          "switch-on" (all gravity at once, in loading.steps increments) or
                            "layers": the pile poured as similar piles of heights H k/N
                            (k = 1..N, N = construction.layers), each new layer placed unstressed
-                           and its weight ramped in construction.steps_per_layer increments
+                           and its weight ramped in construction.steps_per_layer increments;
+                           material not yet placed is a soft elastic filler of stiffness
+                           construction.filler_stiffness x C (default 1e-4)
 domain.msh                 a gmsh .msh file with physical groups (instead of a pile)
 boundaries.<group>         fixed | roller_x | roller_y | free | traction:<load name>
 loads.<name>.pressure      normal pressure on the groups naming the load (compression > 0)
@@ -162,6 +164,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "mode": (str, lambda x: x in ("switch-on", "layers"), "switch-on or layers"),
         "layers": (int, lambda x: 1 <= x <= 50, "an integer in [1, 50]"),
         "steps_per_layer": (int, lambda x: 1 <= x <= 100, "an integer in [1, 100]"),
+        "filler_stiffness": (float, lambda x: 1e-8 <= x <= 1e-1, "in [1e-8, 0.1] (relative to E)"),
     },
     "domain": {
         "msh": (str, lambda x: x.endswith(".msh"), "a path to a gmsh .msh file"),
@@ -381,8 +384,9 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
                              "how it was built)")
         scene["construction"].setdefault("layers", 5)
         scene["construction"].setdefault("steps_per_layer", 2)
+        scene["construction"].setdefault("filler_stiffness", 1e-4)
     elif "construction" in scene:
-        for key in ("layers", "steps_per_layer"):
+        for key in ("layers", "steps_per_layer", "filler_stiffness"):
             if key in scene["construction"]:
                 raise SceneError(f"construction.{key} is used only with construction.mode = 'layers'")
     if "start_from" in scene and "scene" not in scene["start_from"]:

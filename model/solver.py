@@ -172,7 +172,7 @@ class ElastoplasticSolver:
                  unit_weight: float = 1.0, degree: int = 2, settings: NewtonSettings | None = None,
                  log: Callable[[str], None] | None = None, elastic_only: bool = False,
                  tractions: list | None = None, gravity: bool = True, probe: ProbeLoad | None = None,
-                 construction: bool = False):
+                 construction: bool = False, filler_stiffness: float = None):
         self.domain = domain
         self.comm = domain.comm
         self.material = material
@@ -190,6 +190,7 @@ class ElastoplasticSolver:
         # layer-by-layer construction (start_layer / finish_layer): gravity acts on the placed
         # material (weight 1), the layer being placed is the probe load, the rest is soft
         self.construction = bool(construction)
+        self.filler_stiffness = SOFT_FILLER if filler_stiffness is None else float(filler_stiffness)
         if self.construction and (self.probe is not None or not self.gravity):
             raise ValueError("construction uses the probe factor for the layer being placed: no probe, and gravity on")
         if not self.gravity and not tractions and self.probe is None:
@@ -388,15 +389,18 @@ class ElastoplasticSolver:
 
     def _update_partly_placed(self, trial, strain):
         """Return map at the placed points only; the material not yet placed is a soft
-        elastic filler, sigma = SOFT C (eps - eps_n) (its stress stays ~1e-6 of the
-        pile's), so it carries no load and does not constrain the placed layers."""
+        elastic filler, sigma = s C (eps - eps_n), s = ``filler_stiffness`` (default
+        SOFT_FILLER = 1e-4): it carries almost no load and hardly constrains the placed
+        layers. Smaller s is closer to empty space, but Newton then fails (measured: 1e-5
+        on a 1k-cell pile) where unconfined surface points at the cone apex, whose tangent
+        vanishes, border the filler; chapter 7 of the book shows the effect of s."""
         placed = self.placed.reshape(-1)
         flat = trial.reshape(-1, 4)
         stress = np.empty_like(flat)
         tangent = np.empty((flat.shape[0], 4, 4))
         soft = ~placed
-        stress[soft] = SOFT_FILLER * ((strain - self.strain_n).reshape(-1, 4)[soft] @ self.stiffness.T)
-        tangent[soft] = SOFT_FILLER * self.stiffness
+        stress[soft] = self.filler_stiffness * ((strain - self.strain_n).reshape(-1, 4)[soft] @ self.stiffness.T)
+        tangent[soft] = self.filler_stiffness * self.stiffness
         if self.elastic_only:
             stress[placed], tangent[placed] = flat[placed], self.stiffness
             return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), None
