@@ -26,11 +26,8 @@ exists; a problem raises ``SceneError``.
 """
 from __future__ import annotations
 
-import json
 import pathlib
-import shutil
 import time
-import uuid
 
 import ufl
 from mpi4py import MPI
@@ -79,7 +76,7 @@ def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
 
 def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dict:
     """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
-    from .run import _json_ready, _replace_dir, _say_to, default_out_dir, write_fields
+    from .run import _say_to, default_out_dir, write_run_folder
 
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
@@ -148,24 +145,4 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dic
             "plastic_fraction": float(solver._global_mean(solver.plastic_n)),
             "versions": fc.versions(),
         }
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
-    if comm.rank == 0:
-        tmp.mkdir()
-    comm.barrier()
-    try:
-        if scene["outputs"]["fields"]:
-            write_fields(tmp / "fields.xdmf", solver)
-        if comm.rank == 0:
-            summary["timing_s"]["run_total"] = time.perf_counter() - t_start
-            summary["files"] = sorted([p.name for p in tmp.iterdir()] + ["log.txt", "summary.json"])
-            (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
-            (tmp / "log.txt").write_text("\n".join(lines) + "\n")
-            _replace_dir(tmp, out_dir)
-    except BaseException:
-        if comm.rank == 0:
-            shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    comm.barrier()
-    return comm.bcast(summary, root=0)
-
+    return write_run_folder(out_dir, comm, summary, lines, t_start, solver if scene["outputs"]["fields"] else None)

@@ -390,22 +390,33 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             "wedge": (_wedge_check(scene, data, converged) if want_wedge else
                       {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
         }
-    written = []
+    arrays = None
+    if comm.rank == 0 and outputs["stress_qp"]:
+        arrays = {"stress_qp.npz": {k: data[k] for k in ("x", "stress", "plastic", "weight")}}
+    return write_run_folder(out_dir, comm, summary, lines, t_start, solver if outputs["fields"] else None, arrays)
+
+
+def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_start: float,
+                     fields_of=None, arrays: dict | None = None) -> dict:
+    """Write a run's folder atomically: everything goes to a hidden temporary folder
+    beside ``out_dir`` (``fields.xdmf`` of the solver ``fields_of`` if given, on every
+    rank; ``arrays`` {file name: {name: array}} as .npz, ``summary.json`` and ``log.txt``
+    on rank 0), which is then renamed into place; on any error it is removed. Returns the
+    summary (on every rank), with ``files`` and ``timing_s.run_total`` filled in."""
+    out_dir = pathlib.Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
     if comm.rank == 0:
         tmp.mkdir()
     comm.barrier()
     try:
-        if outputs["fields"]:
-            write_fields(tmp / "fields.xdmf", solver)
+        if fields_of is not None:
+            write_fields(tmp / "fields.xdmf", fields_of)
         if comm.rank == 0:
             summary["timing_s"]["run_total"] = time.perf_counter() - t_start
-            if outputs["stress_qp"]:
-                np.savez(tmp / "stress_qp.npz", x=data["x"], stress=data["stress"], plastic=data["plastic"],
-                         weight=data["weight"])
-            written = sorted(p.name for p in tmp.iterdir()) + ["log.txt", "summary.json"]
-            summary["files"] = sorted(written)
+            for name, content in (arrays or {}).items():
+                np.savez(tmp / name, **content)
+            summary["files"] = sorted([p.name for p in tmp.iterdir()] + ["log.txt", "summary.json"])
             (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
             (tmp / "log.txt").write_text("\n".join(lines) + "\n")
             _replace_dir(tmp, out_dir)

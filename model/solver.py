@@ -342,6 +342,14 @@ class ElastoplasticSolver:
             pc.setType("lu")
             if kind == "mumps":
                 pc.setFactorSolverType("mumps")
+                if self.construction:
+                    # cells of a freshly placed layer next to the filler can have every point at
+                    # the cone apex (zero tangent): let MUMPS detect null pivots (ICNTL(24))
+                    # instead of failing; the residual test still decides what is accepted
+                    pc.setFactorSetUpSolverType()
+                    factor = pc.getFactorMatrix()
+                    factor.setMumpsIcntl(24, 1)
+                    factor.setMumpsCntl(3, 1e-10)
         elif kind == "gmres-gamg":
             # the non-associated tangent is non-symmetric: GMRES, never CG
             ksp.setType("gmres")
