@@ -348,6 +348,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
         "attempts": [{"load_factor": s.load_factor, "iterations": s.iterations, "converged": s.converged,
                       "reason": s.reason, "continuation": bool(s.stages)} for s in solver.steps],
         "step_plastic": solver.bench_step_plastic,
+        "first_yield_load_factor": solver.first_yield_load_factor,   # the solver's jump (c > 0), or None
         "line_search_alphas": [float(a) for a in solver.line_search_steps],
         "ksp_iterations": [k[0] for k in solver.bench_ksp],
         "ksp_reasons": [k[1] for k in solver.bench_ksp],

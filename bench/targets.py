@@ -11,8 +11,10 @@ Targets (all measured in one process, on one mesh):
    timings.total``);
 4. no purely elastic load steps (accepted steps with no point at yield). With c = 0 (the
    default scenes) the first-yield load factor is 0 and there are none; a case with
-   c = COHESION > 0 counts them against the first-yield load factor computed from one
-   elastic solve (``first_yield``), which the solver does not use yet.
+   c = COHESION > 0 checks the solver's jump to first yield (one linear elastic solve,
+   ``ElastoplasticSolver._elastic_to_first_yield``) against the first-yield load factor
+   computed here independently from an elastic-only solve (``first_yield``), and counts
+   the accepted steps with no point at yield other than that jump.
 
 At repose with psi = 0 the solve does not converge on the default and finer meshes (it
 does on very coarse ones). Every case is run with the scene's own Newton settings and
@@ -56,7 +58,11 @@ def _evaluate(r: dict) -> dict:
     p = r["plastic"]
     t = p["timings"]
     plastic_steps = [s for s in p["step_plastic"] if s["plastic_points"] > 0]
-    elastic_steps = [s for s in p["step_plastic"] if s["plastic_points"] == 0]
+    # the solver's one-solve jump to first yield (c > 0) is the elastic solution the target
+    # allows; any other accepted step without a point at yield is a wasted elastic step
+    jump = p.get("first_yield_load_factor")
+    elastic_steps = [s for i, s in enumerate(p["step_plastic"]) if s["plastic_points"] == 0
+                     and not (i == 0 and jump is not None and s["load_factor"] == min(jump, 1.0))]
     accepted_its = p["newton_iterations_accepted_steps"]
     plastic_its = [it for it, s in zip(accepted_its, p["step_plastic"]) if s["plastic_points"] > 0]
     measured = {
@@ -77,6 +83,7 @@ def _evaluate(r: dict) -> dict:
         "mean_iterations_per_plastic_step": float(np.mean(plastic_its)) if plastic_its else None,
         "newton_iterations_total": p["newton_iterations_total"],
         "step_plastic": p["step_plastic"],
+        "solver_first_yield_load_factor": p.get("first_yield_load_factor"),
         "elastic_seconds": r["elastic_seconds"], "plastic_seconds": r["plastic_seconds"],
         "ratio_pairs": r["ratio_pairs"],
         "timings": t, "split_seconds": split_of(p),
@@ -131,7 +138,8 @@ def first_yield(pr, steps: int) -> dict:
     homogeneous of degree 1, so f(lambda sigma_e) = f(0) + lambda (f(sigma_e) - f(0)) and
     a point first yields at lambda = -f(0) / (f(sigma_e) - f(0)). With c = 0, f(0) = 0
     and lambda_y = 0 (the apex region yields at once). The solver does not use this (yet):
-    it ramps from 0, and every step below lambda_y is a wasted elastic solve."""
+    it ramps from 0, and every step below lambda_y is a wasted elastic solve.
+    The solver now jumps to lambda_y itself; this independent value checks it."""
     from model import fem_compat as fc
     s = pr.solver(elastic_only=True)
     s.solve(1)
