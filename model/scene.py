@@ -397,7 +397,8 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
         if "msh" not in scene["domain"]:
             raise SceneError("domain.msh is required")
         for section in ("geometry", "mesh", "base"):
-            if explicit.get(section):
+            # (a resolved scene carries the defaults: validating it again must pass)
+            if explicit.get(section) and scene[section] != DEFAULTS[section]:
                 raise SceneError(f"[{section}] describes a pile; with domain.msh the geometry comes from the file "
                                  "(remove the section)")
         for effect in ("basal_segment_load", "body_force_probe"):

@@ -377,3 +377,17 @@ def test_layers_are_refused_with_experiments():
                                      "construction.mode=layers"])
     with pytest.raises(SceneError, match="only with construction.mode = 'layers'"):
         load_scene("below-repose", ['effects=["gravity", "plasticity", "construction"]', "construction.layers=3"])
+
+
+def test_weightless_general_scene_has_no_gravity_integral(tmp_path):
+    """effects without gravity: the body-force integral is not even compiled."""
+    from model import limit_load
+    from model.run import run_scene
+    from model.scene import validate
+    scene = limit_load.benchmark_scene("footing", 0)
+    data = {k: v for k, v in scene.items() if k != "source"}
+    data["loading"] = {"steps": 2, "target": 5.0}
+    summary = run_scene(validate(data), tmp_path / "footing")
+    assert summary["converged"] and summary["mode"] == "steps"
+    assert summary["work"]["residual_terms"] == ["internal", "traction:4"]
+    assert summary["load_factor_reached"] == 5.0
