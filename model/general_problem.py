@@ -120,6 +120,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dic
         converged, failure = False, exc
         say(f"STOPPED: {exc}")
     summary = None
+    plastic_mean = float(solver._global_mean(solver.plastic_n))   # collective: every rank
     if comm.rank == 0:
         summary = {
             "scene": scene["name"],
@@ -142,7 +143,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dic
             "timing_s": solver.timings.as_dict(),
             "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms},
             "mesh": sizes,
-            "plastic_fraction": float(solver._global_mean(solver.plastic_n)),
+            "plastic_fraction": plastic_mean,
             "versions": fc.versions(),
         }
     return write_run_folder(out_dir, comm, summary, lines, t_start, solver if scene["outputs"]["fields"] else None)

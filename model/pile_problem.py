@@ -112,7 +112,9 @@ def segment_direction(scene: dict) -> tuple[float, float]:
     tilt = math.radians(wedge_theory.yield_tilt_deg(g["slope_deg"], m["friction_deg"], root="passive"))
     spec = mesh_spec_from_scene(scene)
     lo, hi = segment_span(spec, scene["basal_segment"]["segment"])
-    side = math.copysign(1.0, lo + hi) if lo + hi != 0 else 0.0
+    if abs(lo + hi) < 1e-9 * spec.half_width:   # a segment centred on the axis: symmetric, vertical
+        return (0.0, 1.0)
+    side = math.copysign(1.0, lo + hi)
     return (-side * math.sin(tilt), math.cos(tilt))
 
 

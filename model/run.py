@@ -38,7 +38,7 @@ from . import fem_compat as fc
 from . import states
 from .pile_problem import problem_from_scene
 from .scene import SceneError
-from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed
+from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
@@ -169,11 +169,13 @@ def _experiment_load(problem, scene, domain, facet_tags):
     radius = probe["radius"] * height
     x = ufl.SpatialCoordinate(domain)
     gauss = ufl.exp(-((x[0] - x0[0]) ** 2 + (x[1] - x0[1]) ** 2) / (2.0 * radius ** 2))
-    dx = fc.measure_dx(domain, 6)
+    # the solver's own rule, so that the force it assembles is the one normalised here
+    dx = fc.measure_dx(domain, quadrature_degree_for(problem.degree))
     mass = fc.assemble_scalar(fc.compile_form(gauss * dx), domain.comm)
     if mass <= 1e-14 * radius ** 2:
         raise SceneError(f"probe at ({probe['x']}, {probe['y']}) H: its body force lies outside the pile")
-    amplitude = probe["force"] / mass
+    # probe.force is the whole pile's total: a half pile (symmetric probe) carries half of it
+    amplitude = probe["force"] / (2.0 * mass if problem.mesh_spec.half else mass)
     load = ProbeLoad(body_force=lambda x: amplitude * ufl.exp(-((x[0] - x0[0]) ** 2 + (x[1] - x0[1]) ** 2)
                                                                / (2.0 * radius ** 2)) * ufl.as_vector(direction))
     return load, {"kind": "body_force_probe", "direction": direction, "force": probe["force"],
@@ -255,8 +257,9 @@ def _pour_in_layers(solver, problem, construction, say):
 def _equilibrium(solver, half):
     """Vertical force balance of the final state: support reactions + every external
     force (gravity, probe, released reactions) = 0, relative to the weight."""
+    # (a vertex shared by two supports, e.g. a segment's end, counts once)
     support_y = [dofs for comp, spec, dofs in solver.dirichlet_dofs if comp == 1]
-    reaction = solver.base_reaction(np.concatenate(support_y)) if support_y else 0.0
+    reaction = solver.base_reaction(np.unique(np.concatenate(support_y))) if support_y else 0.0
     external = solver.external_force_y()
     weight = solver.weight()
     factor = 2.0 if half else 1.0
@@ -351,7 +354,12 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     if converged and experiment is not None:
         experiment = _experiment_phase(solver, experiment, say)
 
+    if experiment is not None and "measure" in experiment:   # gravity stopped: no experiment was made
+        experiment.pop("measure")
+        experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
+                           "failure": "not made: the gravity solve did not converge"})
     equilibrium = _equilibrium(solver, problem.mesh_spec.half)
+    plastic_mean = float(solver._global_mean(solver.plastic_n))   # collective: every rank
     outputs = scene["outputs"]
     want_wedge = outputs["wedge"] and problem.plastic and experiment is None
     data = gather_quadrature_data(solver, problem.mesh_spec.half) if (outputs["stress_qp"] or want_wedge) else None
@@ -361,7 +369,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             _finite_or_raise("stress", data["stress"])
             plastic_fraction = float(np.sum(data["weight"] * data["plastic"]) / np.sum(data["weight"]))
         else:
-            plastic_fraction = float(solver._global_mean(solver.plastic_n))
+            plastic_fraction = plastic_mean
         summary = {
             "scene": scene["name"],
             "parameters": {k: v for k, v in scene.items() if k != "source"},
@@ -409,6 +417,7 @@ def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_
     if comm.rank == 0:
         tmp.mkdir()
     comm.barrier()
+    error = None
     try:
         if fields_of is not None:
             write_fields(tmp / "fields.xdmf", fields_of)
@@ -420,11 +429,16 @@ def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_
             (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
             (tmp / "log.txt").write_text("\n".join(lines) + "\n")
             _replace_dir(tmp, out_dir)
-    except BaseException:
+    except BaseException as exc:   # noqa: BLE001 -- re-raised below, on every rank
+        error = exc
+    # every rank learns of a failure on any rank (no rank left waiting), then raises
+    failed = comm.allreduce(error is not None, op=MPI.LOR)
+    if failed:
         if comm.rank == 0:
             shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    comm.barrier()
+        if error is not None:
+            raise error
+        raise RuntimeError("writing the run folder failed on another rank")
     return comm.bcast(summary, root=0)
 
 

@@ -397,7 +397,7 @@ class ElastoplasticSolver:
 
     def _update_partly_placed(self, trial, strain):
         """Return map at the placed points only; the material not yet placed is a soft
-        elastic filler, sigma = s C (eps - eps_n), s = ``filler_stiffness`` (default
+        elastic filler, sigma = sigma_n + s C (eps - eps_n), s = ``filler_stiffness`` (default
         SOFT_FILLER = 1e-4): it carries almost no load and hardly constrains the placed
         layers. Smaller s is closer to empty space, but Newton then fails (measured: 1e-5
         on a 1k-cell pile) where unconfined surface points at the cone apex, whose tangent
@@ -407,7 +407,8 @@ class ElastoplasticSolver:
         stress = np.empty_like(flat)
         tangent = np.empty((flat.shape[0], 4, 4))
         soft = ~placed
-        stress[soft] = self.filler_stiffness * ((strain - self.strain_n).reshape(-1, 4)[soft] @ self.stiffness.T)
+        stress[soft] = (self.stress_n.reshape(-1, 4)[soft]
+                        + self.filler_stiffness * ((strain - self.strain_n).reshape(-1, 4)[soft] @ self.stiffness.T))
         tangent[soft] = self.filler_stiffness * self.stiffness
         if self.elastic_only:
             stress[placed], tangent[placed] = flat[placed], self.stiffness
@@ -437,7 +438,7 @@ class ElastoplasticSolver:
         self.probe_factor.value = 0.0
         self.reached_probe_factor = 0.0
         self._assemble_unit_loads()
-        self._restore(float(self.load_factor.value))
+        self._restore(self._reached_active())
         return int(self.comm.allreduce(int(new[: fc.num_owned_cells(self.domain)].sum()), op=MPI.SUM))
 
     def finish_layer(self) -> None:
@@ -597,10 +598,15 @@ class ElastoplasticSolver:
         self.tangent_n = np.array(self._tangent)
         self.u_saved[:] = self.u.x.array
 
+    def _reached_active(self) -> float:
+        return self.reached_load_factor if self._active == "main" else self.reached_probe_factor
+
     def _restore(self, load_factor):
         """Back to the last converged state (displacement, stress, tangent, load)."""
         self.u.x.array[:] = self.u_saved
-        self._factor(self._active).value = load_factor
+        # the active factor back to where it stood; the other one to its reached value
+        self.load_factor.value = load_factor if self._active == "main" else self.reached_load_factor
+        self.probe_factor.value = load_factor if self._active == "probe" else self.reached_probe_factor
         self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
         self._scatter(self.stress_n, self.tangent_n)
 
@@ -754,7 +760,7 @@ class ElastoplasticSolver:
         x_expr = fc.expression(ufl.SpatialCoordinate(self.domain), self.points)
         x = fc.eval_expression(x_expr, self.cells).reshape(-1, 2)
         self.stress_n = stress_of_x(x).reshape(self.stress_n.shape)
-        self._restore(float(self.load_factor.value))
+        self._restore(self._reached_active())
 
     def residual_norm(self, load_factor: float) -> tuple[float, float]:
         """(||R||, ||F_ext||) for the current stress state at ``load_factor`` (Dirichlet
@@ -879,6 +885,8 @@ class ElastoplasticSolver:
         data["u"] = self.u_saved.copy()
         data["load_factor"] = np.array(self.reached_load_factor)
         data["probe_factor"] = np.array(self.reached_probe_factor)
+        data["first_yield_load_factor"] = np.array(np.nan if self.first_yield_load_factor is None
+                                                   else self.first_yield_load_factor)
         data["cell_midpoints"] = fc.cell_midpoints(self.domain)
         return data
 
@@ -899,6 +907,8 @@ class ElastoplasticSolver:
         self.u_saved = self.u.x.array.copy()
         self.reached_load_factor = float(data["load_factor"])
         self.reached_probe_factor = float(data["probe_factor"])
+        first_yield = float(data.get("first_yield_load_factor", np.nan))
+        self.first_yield_load_factor = None if math.isnan(first_yield) else first_yield
         self.load_factor.value = self.reached_load_factor
         self.probe_factor.value = self.reached_probe_factor
         self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n

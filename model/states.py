@@ -41,7 +41,7 @@ def default_state_dir() -> pathlib.Path:
 
 def gravity_part(scene: dict) -> dict:
     """The part of a resolved scene that determines its converged gravity state."""
-    loading = {k: scene["loading"][k] for k in ("steps", "unit_weight")}
+    loading = {k: scene["loading"].get(k) for k in ("steps", "unit_weight", "target", "mode")}
     part = {
         "geometry": scene["geometry"], "mesh": scene["mesh"], "material": scene["material"],
         "base": scene["base"], "loading": loading, "solver": scene["solver"],

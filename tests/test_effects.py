@@ -391,3 +391,41 @@ def test_weightless_general_scene_has_no_gravity_integral(tmp_path):
     assert summary["converged"] and summary["mode"] == "steps"
     assert summary["work"]["residual_terms"] == ["internal", "traction:4"]
     assert summary["load_factor_reached"] == 5.0
+
+
+# ------------------------------------------------------------ MPI and symmetry
+def test_basal_segment_experiment_on_two_ranks(tmp_path):
+    """The experiment (no stress_qp, no wedge output: the collective paths differ) runs
+    on 2 ranks and gives the 1-rank curve (states are per rank count: each solves gravity)."""
+    import os
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
+    sets = sum((["--set", s] for s in TINY + ["base.segments=6", "basal_segment.segment=4"]), [])
+    curves = {}
+    for ranks in (1, 2):
+        out = tmp_path / f"r{ranks}"
+        proc = subprocess.run(["mpirun", "-n", str(ranks), sys.executable, "-m", "model", "run", "basal-segment",
+                               *sets, "--out", str(out), "--quiet"], cwd=REPO, env=env, capture_output=True,
+                              text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["versions"]["mpi_ranks"] == ranks
+        curves[ranks] = np.array(summary["experiment"]["curve_force_displacement"])
+    assert curves[1].shape == curves[2].shape
+    np.testing.assert_allclose(curves[2], curves[1], rtol=1e-8, atol=1e-15)
+
+
+def test_a_symmetric_probe_applies_its_force_on_half_and_full_piles(tmp_path):
+    """probe.force is the whole pile's total: on the half pile the mirrored problem must
+    carry the same total as the full pile (elastic, so the comparison is linear)."""
+    probe = ['effects=["gravity", "body_force_probe"]', "probe.x=0.0", "probe.y=0.4", "probe.force=0.05",
+             "probe.direction_deg=90", "probe.steps=1"]
+    totals = {}
+    for half in ("true", "false"):
+        gravity, _ = _run("below-repose", ['effects=["gravity"]', f"geometry.half={half}"], tmp_path, f"g{half}")
+        probed, _ = _run("below-repose", probe + [f"geometry.half={half}"], tmp_path, f"p{half}")
+        assert probed["work"]["half_domain"] is (half == "true")
+        # an upward probe force F unloads the base by F
+        totals[half] = gravity["equilibrium"]["base_reaction_y"] - probed["equilibrium"]["base_reaction_y"]
+    assert totals["true"] == pytest.approx(0.05, rel=1e-3)
+    assert totals["false"] == pytest.approx(0.05, rel=1e-3)
