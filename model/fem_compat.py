@@ -325,3 +325,9 @@ def cell_midpoints(domain) -> np.ndarray:
     tdim = domain.topology.dim
     cells = np.arange(num_local_cells(domain), dtype=np.int32)
     return dmesh.compute_midpoints(domain, tdim, cells)[:, :2]
+
+
+def node_coordinates(V) -> np.ndarray:
+    """Coordinates (N, 2) of this rank's displacement nodes (owned then ghost), in the
+    order of the blocks of ``V`` (dof 2 i, 2 i + 1 = node i)."""
+    return V.tabulate_dof_coordinates()[:, :2]

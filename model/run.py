@@ -315,7 +315,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         f"effects {', '.join(problem.effects)}")
     converged, failure, collapse = True, None, None
     gravity_state = {"source": "solved"}
-    key = states.state_key(start_scene or scene, comm.size) if use_state else None
+    key = states.state_key(start_scene or scene) if use_state else None
     stored = states.load(key, comm, state_dir) if use_state else None
     if stored is not None:
         solver.load_state(stored)

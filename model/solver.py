@@ -878,32 +878,51 @@ class ElastoplasticSolver:
     # ------------------------------------------------------------- stored states
     STATE_FIELDS = ("stress_n", "strain_n", "plastic_strain", "plastic_strain_eq", "plastic_n", "tangent_n")
 
-    def state(self) -> dict:
-        """The converged state as arrays (this rank's cells, local ordering), with the cell
-        midpoints so that :meth:`load_state` can refuse a state from another mesh."""
-        data = {name: getattr(self, name) for name in self.STATE_FIELDS}
-        data["u"] = self.u_saved.copy()
+    def state(self) -> dict | None:
+        """The converged state, independent of the partition: the owned cells' quadrature
+        arrays with their midpoints and the owned displacement nodes with their
+        coordinates, gathered on rank 0 (None on the other ranks). :meth:`load_state`
+        matches cells and nodes by position, so the state can be loaded on any number of
+        ranks, and a state from another mesh is refused."""
+        n_cells = fc.num_owned_cells(self.domain)
+        n_nodes = self.V.dofmap.index_map.size_local
+        local = {name: np.asarray(getattr(self, name))[:n_cells] for name in self.STATE_FIELDS}
+        local["cell_midpoints"] = fc.cell_midpoints(self.domain)[:n_cells]
+        local["node_coordinates"] = fc.node_coordinates(self.V)[:n_nodes]
+        local["u"] = self.u_saved.reshape(-1, 2)[:n_nodes]
+        pieces = self.comm.gather(local, root=0)
+        if self.comm.rank != 0:
+            return None
+        data = {k: np.concatenate([piece[k] for piece in pieces]) for k in local}
         data["load_factor"] = np.array(self.reached_load_factor)
         data["probe_factor"] = np.array(self.reached_probe_factor)
         data["first_yield_load_factor"] = np.array(np.nan if self.first_yield_load_factor is None
                                                    else self.first_yield_load_factor)
-        data["cell_midpoints"] = fc.cell_midpoints(self.domain)
         return data
 
+    @staticmethod
+    def _match(stored: np.ndarray, local: np.ndarray, what: str, scale: float) -> np.ndarray:
+        """Row of ``stored`` at each point of ``local`` (same positions to 1e-9 of the size)."""
+        keys = {tuple(k): i for i, k in enumerate(np.round(stored / scale, 9))}
+        rows = np.array([keys.get(tuple(k), -1) for k in np.round(local / scale, 9)], dtype=np.int64)
+        if len(stored) == 0 or np.any(rows < 0):
+            raise ValueError(f"the stored state belongs to another mesh (a {what} of this mesh is not in it)")
+        return rows
+
     def load_state(self, data: dict) -> None:
-        """Start from a stored converged state (same mesh, same partition): raises
-        ValueError when the mesh does not match."""
+        """Start from a stored converged state (:meth:`state`; ``data`` on every rank).
+        Raises ValueError when the mesh does not match."""
         mid = fc.cell_midpoints(self.domain)
-        stored = np.asarray(data["cell_midpoints"])
-        if stored.shape != mid.shape or not np.allclose(stored, mid, rtol=0, atol=1e-12 * max(1.0, np.abs(mid).max())):
-            raise ValueError("the stored state belongs to another mesh or partition")
+        scale = max(1.0, float(np.abs(mid).max()))
+        cells = self._match(np.asarray(data["cell_midpoints"]), mid, "cell", scale)
+        nodes = self._match(np.asarray(data["node_coordinates"]), fc.node_coordinates(self.V), "node", scale)
         for name in self.STATE_FIELDS:
             current = getattr(self, name)
-            value = np.asarray(data[name])
+            value = np.asarray(data[name])[cells]
             if value.shape != current.shape:
                 raise ValueError(f"stored state field {name}: shape {value.shape}, expected {current.shape}")
             setattr(self, name, value.astype(current.dtype).copy())
-        self.u.x.array[:] = np.asarray(data["u"])
+        self.u.x.array[:] = np.asarray(data["u"])[nodes].reshape(-1)
         self.u_saved = self.u.x.array.copy()
         self.reached_load_factor = float(data["load_factor"])
         self.reached_probe_factor = float(data["probe_factor"])

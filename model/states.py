@@ -6,7 +6,7 @@ scene (:func:`gravity_part`: geometry, mesh, material, base, gravity loading, so
 the effects gravity / plasticity / construction), not on the probe, the outputs or the
 name. It is stored once under the key
 
-    sha256(gravity part, sorted JSON) + code_version()  (+ the number of MPI ranks)
+    sha256(gravity part, sorted JSON) + code_version()
 
 in ``results/states/`` (git-ignored; ``state_dir`` overrides it), and every scene with the
 same gravity part starts from it instead of recomputing it: a sweep of 20 segment
@@ -14,9 +14,12 @@ positions solves gravity once. ``start_from = {scene = ..., set = [...]}`` in a 
 names the state explicitly; the two gravity parts must then be equal, and the first key
 that differs is named otherwise.
 
-States are per rank (the solver's local arrays with the cell midpoints, which
-``ElastoplasticSolver.load_state`` compares, so a state from another mesh or another
-partition is refused). Files are written to a temporary name and renamed (atomic).
+A state is one file, independent of the partition: the owned quadrature arrays with the
+cell midpoints and the displacement with the node coordinates, gathered on rank 0
+(``ElastoplasticSolver.state``); ``load_state`` matches cells and nodes by position, so
+a state solved on one rank can start a run on two, and a state of another mesh is
+refused. The key does not include the number of ranks. Files are written to a temporary
+name and renamed (atomic).
 """
 from __future__ import annotations
 
@@ -34,7 +37,14 @@ from .scene import SceneError, load_scene
 GRAVITY_EFFECTS = ("gravity", "plasticity", "construction")
 
 
+#: environment variable naming another folder for the stored states (tests, CI)
+STATE_DIR_ENV = "SANDPILE_STATE_DIR"
+
+
 def default_state_dir() -> pathlib.Path:
+    """``results/states/`` of the repository, or ``$SANDPILE_STATE_DIR``."""
+    if os.environ.get(STATE_DIR_ENV):
+        return pathlib.Path(os.environ[STATE_DIR_ENV])
     from .run import REPO_ROOT
     return REPO_ROOT / "results" / "states"
 
@@ -51,9 +61,9 @@ def gravity_part(scene: dict) -> dict:
     return copy.deepcopy(part)
 
 
-def state_key(scene: dict, comm_size: int = 1) -> str:
+def state_key(scene: dict) -> str:
     from .cache import code_version
-    payload = json.dumps(gravity_part(scene), sort_keys=True) + code_version() + f"np{comm_size}"
+    payload = json.dumps(gravity_part(scene), sort_keys=True) + code_version()
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
@@ -85,31 +95,29 @@ def resolve_start_from(scene: dict) -> dict | None:
     return base
 
 
-def state_files(key: str, comm, state_dir=None) -> pathlib.Path:
+def state_file(key: str, state_dir=None) -> pathlib.Path:
     folder = pathlib.Path(state_dir) if state_dir is not None else default_state_dir()
-    return folder / f"{key}-r{comm.rank}.npz"
+    return folder / f"{key}.npz"
 
 
 def load(key: str, comm, state_dir=None) -> dict | None:
-    """The stored state of this rank, or None when any rank lacks it."""
-    path = state_files(key, comm, state_dir)
-    have = comm.allreduce(int(path.exists()), op=_min_op())
-    if not have:
-        return None
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files}
+    """The stored state (read on rank 0, sent to every rank), or None."""
+    path = state_file(key, state_dir)
+    data = None
+    if comm.rank == 0 and path.exists():
+        with np.load(path) as stored:
+            data = {k: stored[k] for k in stored.files}
+    return comm.bcast(data, root=0)
 
 
-def save(key: str, state: dict, comm, state_dir=None) -> pathlib.Path:
-    """Write this rank's state atomically (temporary name, then rename)."""
-    path = state_files(key, comm, state_dir)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.stem}.tmp-{uuid.uuid4().hex[:8]}.npz"
-    np.savez(tmp, **state)
-    os.replace(tmp, path)
+def save(key: str, state: dict | None, comm, state_dir=None) -> pathlib.Path:
+    """Write the gathered state (rank 0) atomically: temporary name, then rename."""
+    path = state_file(key, state_dir)
+    if comm.rank == 0:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.parent / f".{path.stem}.tmp-{uuid.uuid4().hex[:8]}.npz"
+        np.savez(tmp, **state)
+        os.replace(tmp, path)
+    comm.barrier()
     return path
 
-
-def _min_op():
-    from mpi4py import MPI
-    return MPI.MIN

@@ -132,7 +132,6 @@ def test_stored_state_key_changes_with_the_gravity_part_only():
     c = load_scene("basal-segment", ["material.friction_deg=32", "material.dilatancy_deg=32"])
     assert states.state_key(a) == states.state_key(b)
     assert states.state_key(a) != states.state_key(c)
-    assert states.state_key(a, comm_size=2) != states.state_key(a)
 
 
 def test_start_from_another_scene(tmp_path):
@@ -396,12 +395,15 @@ def test_weightless_general_scene_has_no_gravity_integral(tmp_path):
 # ------------------------------------------------------------ MPI and symmetry
 def test_basal_segment_experiment_on_two_ranks(tmp_path):
     """The experiment (no stress_qp, no wedge output: the collective paths differ) runs
-    on 2 ranks and gives the 1-rank curve (states are per rank count: each solves gravity)."""
+    on 2 ranks and gives the 1-rank curve; the 2-rank run starts from the gravity state
+    the 1-rank run stored (states do not depend on the partition)."""
     import os
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
-    sets = sum((["--set", s] for s in TINY + ["base.segments=6", "basal_segment.segment=4"]), [])
-    curves = {}
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1",
+               SANDPILE_STATE_DIR=str(tmp_path / "states"))
+    sets = sum((["--set", s] for s in TINY + ["base.segments=6", "basal_segment.segment=4",
+                                               "basal_segment.force=0.00123"]), [])
+    curves, sources = {}, {}
     for ranks in (1, 2):
         out = tmp_path / f"r{ranks}"
         proc = subprocess.run(["mpirun", "-n", str(ranks), sys.executable, "-m", "model", "run", "basal-segment",
@@ -411,6 +413,8 @@ def test_basal_segment_experiment_on_two_ranks(tmp_path):
         summary = json.loads((out / "summary.json").read_text())
         assert summary["versions"]["mpi_ranks"] == ranks
         curves[ranks] = np.array(summary["experiment"]["curve_force_displacement"])
+        sources[ranks] = summary["gravity_state"]["source"]
+    assert sources == {1: "solved and stored", 2: "stored"}
     assert curves[1].shape == curves[2].shape
     np.testing.assert_allclose(curves[2], curves[1], rtol=1e-8, atol=1e-15)
 
