@@ -298,3 +298,40 @@ def num_owned_dofs(V) -> int:
     """Owned dofs of V on this rank, unrolled (blocks times block size); dof indices
     below this are owned, the others ghosts (added for model/limit_load.py)."""
     return V.dofmap.index_map.size_local * V.dofmap.index_map_bs
+
+
+# ------------------------------------------------------------ transfer between meshes
+def evaluate_at_points(function, points: np.ndarray) -> np.ndarray:
+    """Values (M, value_size) of ``function`` at physical points (M, 2) of its mesh.
+
+    For initial guesses on another mesh (mesh sequencing): 0.5 has no cross-mesh
+    ``Function.interpolate``, so the points are located with a bounding-box tree
+    (``geometry.compute_collisions`` / ``compute_colliding_cells``) and the function is
+    evaluated with ``Function.eval``. A point that no cell contains (round-off on the
+    boundary) takes the closest cell. Serial (or every point on this rank's cells)."""
+    from dolfinx import geometry
+
+    domain = function.function_space.mesh
+    tdim = domain.topology.dim
+    x = np.zeros((len(points), 3))
+    x[:, :2] = np.asarray(points, dtype=float)[:, :2]
+    tree = geometry.BoundingBoxTree(domain, tdim, padding=1e-12)
+    candidates = geometry.compute_collisions(tree, x)
+    colliding = geometry.compute_colliding_cells(domain, candidates, x)
+    cells = np.full(len(x), -1, dtype=np.int32)
+    for i in range(len(x)):
+        links = colliding.links(i)
+        if len(links):
+            cells[i] = links[0]
+    missing = np.flatnonzero(cells < 0)
+    if len(missing):
+        n_local = num_local_cells(domain)
+        entities = np.arange(n_local, dtype=np.int32)
+        midpoint_tree = geometry.create_midpoint_tree(domain, tdim, entities)
+        cells[missing] = geometry.compute_closest_entity(tree, midpoint_tree, domain, x[missing])
+    return function.eval(x, cells)
+
+
+def dof_coordinates(V) -> np.ndarray:
+    """Coordinates (blocks, 2) of the dof blocks of a (vector) Lagrange space (owned and ghost)."""
+    return V.tabulate_dof_coordinates()[:, :2]

@@ -41,7 +41,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from . import fem_compat as fc
-from .material import ELASTIC, MohrCoulomb, equivalent_plastic_strain
+from .material import APEX, ELASTIC, MohrCoulomb, equivalent_plastic_strain
 
 
 class SolveFailed(RuntimeError):
@@ -67,6 +67,22 @@ class NewtonSettings:
     inviscid_attempt_from: float = 1e3   # from this beta on, try the inviscid problem after each stage
     inviscid_attempt_iterations: int = 15
     continuation_rtol: float = 1e-6
+    # a continuation stage (and, for psi < phi, the first Newton attempt) whose residual has
+    # not halved over this many iterations is abandoned: with non-associated flow Newton
+    # can cycle for ever between a few points on the elastic-plastic boundary
+    stall_iterations: int = 10         # 0: never abandon early
+    # dilatancy continuation (psi < phi only): "on-failure" (before the viscous one) or "never".
+    # The step is solved for psi = dilatancy_start (None: phi, associated), then psi is
+    # lowered to the target in steps of at most dilatancy_step degrees (halved on failure,
+    # down to dilatancy_min_step); each converged psi is the initial guess of the next
+    dilatancy_continuation: str = "on-failure"
+    dilatancy_start: float | None = None
+    dilatancy_step: float = 5.0
+    dilatancy_min_step: float = 0.5
+    # stiffness (fraction of C) given in the Jacobian, never in the residual, to points
+    # returned to the apex during a continuation (their exact tangent is 0, which makes the
+    # tangent of a cell with all its points there singular)
+    apex_jacobian_stiffness: float = 1e-3
 
 
 @dataclasses.dataclass
@@ -140,6 +156,7 @@ class ElastoplasticSolver:
         self.steps: list[StepRecord] = []
         self.line_search_steps: list[float] = []
         self.viscous_ratio = None  # Duvaut-Lions beta during continuation (None: inviscid)
+        self._apex_jacobian = 0.0  # apex-point Jacobian stiffness during a continuation
         # c = 0 under gravity alone: the solution is homogeneous of degree 1 in the load
         self.homogeneous = material.cohesion == 0.0 and not tractions
         self.reached_load_factor = 0.0
@@ -260,6 +277,11 @@ class ElastoplasticSolver:
             stress = result.stress.reshape(shape)
             tangent = result.tangent.reshape(shape + (4,))
             self._result = result
+            if self._apex_jacobian:
+                apex = (result.return_type == APEX).reshape(shape[:2])
+                if apex.any():  # search direction only: the stress (residual) is untouched
+                    tangent = np.array(tangent)
+                    tangent[apex] = self._apex_jacobian * self.stiffness
             if self.viscous_ratio is not None:
                 # Duvaut-Lions: sigma = (sigma_trial + beta sigma_inviscid) / (1 + beta)
                 beta = self.viscous_ratio
@@ -296,9 +318,10 @@ class ElastoplasticSolver:
         self.timings.linear_solve += time.perf_counter() - t0
         return self.ksp.getConvergedReason() > 0 and np.all(np.isfinite(self.du.array_r))
 
-    def _newton(self, load_factor, restart=True, rtol=None):
+    def _newton(self, load_factor, restart=True, rtol=None, stall=0):
         """Newton iterations at a fixed load factor, from the last converged state
-        (``restart``) or from the current displacement (continuation stages)."""
+        (``restart``) or from the current displacement (continuation stages). ``stall`` > 0:
+        stop when the residual has not halved over that many iterations."""
         s = self.settings
         rtol = s.rtol if rtol is None else rtol
         self.load_factor.value = load_factor
@@ -321,6 +344,8 @@ class ElastoplasticSolver:
                 break
             if iteration >= 6 and norm > 1e3 * min(norms):
                 return False, iteration, norms, "residual diverging"
+            if stall and iteration >= stall and norm > 0.5 * norms[-1 - stall]:
+                return False, iteration, norms, f"stalled (residual not halved in {stall} iterations)"
             self._assemble_jacobian()
             if not self._solve_linear():
                 return False, iteration, norms, "linear solve failed (singular or ill-conditioned tangent)"
@@ -364,13 +389,13 @@ class ElastoplasticSolver:
         stages, total = [], 0
         ok, norms, reason = False, [], ""
 
-        def stage(beta, restart, rtol, max_iterations):
+        def stage(beta, restart, rtol, max_iterations, stall=0):
             nonlocal total
             self.viscous_ratio = beta
             saved = self.settings.max_iterations
             self.settings.max_iterations = max_iterations
             try:
-                result = self._newton(aim, restart=restart, rtol=rtol)
+                result = self._newton(aim, restart=restart, rtol=rtol, stall=stall)
             finally:
                 self.settings.max_iterations = saved
                 self.viscous_ratio = None
@@ -384,14 +409,73 @@ class ElastoplasticSolver:
 
         s = self.settings
         for k, beta in enumerate(s.viscous_schedule):
-            stage(beta, restart=(k == 0), rtol=s.continuation_rtol, max_iterations=s.max_iterations)
+            stage(beta, restart=(k == 0), rtol=s.continuation_rtol, max_iterations=s.max_iterations,
+                  stall=s.stall_iterations)
             if beta >= s.inviscid_attempt_from:
                 u_stage = self.u.x.array.copy()
-                ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.inviscid_attempt_iterations)
+                ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.inviscid_attempt_iterations,
+                                             stall=s.stall_iterations)
                 if ok:
                     return ok, total, norms, reason, stages
                 self.u.x.array[:] = u_stage  # back to the regularised solution, raise beta
         ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations)
+        return ok, total, norms, reason, stages
+
+    def _dilatancy_continuation(self, aim):
+        """Continuation in the dilatancy angle at a fixed load factor (psi < phi).
+
+        Why: with psi < phi the perfectly plastic tangent is not elliptic (the acoustic
+        tensor of a main-plane return has a negative determinant in some direction; for
+        phi = 30: -0.036 of the elastic one at psi = 0, -0.023 at psi = 5, -0.007 at
+        psi = 15, 0 for psi = phi). On the discrete level the Jacobian at the solution then
+        has eigenvalues (relative to the elastic stiffness) with negative real parts, and
+        Newton from the unloaded state cycles between a few quadrature points on the
+        elastic-plastic boundary. The associated problem (psi = phi) is the derivative of a
+        convex potential and Newton converges from anywhere; its solution, and then each
+        converged psi, is a good initial guess for a slightly smaller psi.
+
+        The initial guess is all that changes: every stage is the inviscid step problem for
+        its psi solved to the full tolerance, and only the last one (the target psi) is
+        accepted, so the result does not depend on the path. Points that a stage returns
+        to the apex get ``apex_jacobian_stiffness * C`` in the Jacobian (their exact
+        tangent is 0 and makes the matrix singular); the residual is exact."""
+        s = self.settings
+        target = self.material
+        start = target.friction_deg if s.dilatancy_start is None else float(s.dilatancy_start)
+        start = min(max(start, target.dilatancy_deg), target.friction_deg)
+        stages, total = [], 0
+        psi_done, u_done = None, None
+        psi_aim, step = start, s.dilatancy_step
+        ok, norms, reason = False, [], ""
+        self._apex_jacobian = s.apex_jacobian_stiffness
+        try:
+            while True:
+                self.material = dataclasses.replace(target, dilatancy_deg=psi_aim)
+                ok, iterations, norms, reason = self._newton(aim, restart=psi_done is None, stall=s.stall_iterations)
+                total += iterations
+                stages.append({"dilatancy_deg": psi_aim, "iterations": iterations, "converged": ok,
+                               "residual_norms": [float(n) for n in norms]})
+                self.log(f"    psi {psi_aim:7.3f}: {iterations:2d} iterations, |R| {norms[-1]:.3e} ({reason})")
+                if ok:
+                    psi_done, u_done = psi_aim, self.u.x.array.copy()
+                    if psi_done <= target.dilatancy_deg:
+                        break
+                    step = min(2.0 * step, s.dilatancy_step)
+                else:
+                    if psi_done is None:
+                        reason = f"dilatancy continuation: no convergence at the start psi = {psi_aim:g} ({reason})"
+                        break
+                    step *= 0.5
+                    if step < s.dilatancy_min_step:
+                        reason = (f"dilatancy continuation stopped at psi = {psi_done:g} (no convergence at "
+                                  f"psi = {psi_aim:g} with the smallest step; {reason})")
+                        self.u.x.array[:] = u_done
+                        break
+                    self.u.x.array[:] = u_done
+                psi_aim = max(target.dilatancy_deg, psi_done - step)
+        finally:
+            self.material = target
+            self._apex_jacobian = 0.0
         return ok, total, norms, reason, stages
 
     def _commit(self):
@@ -429,10 +513,14 @@ class ElastoplasticSolver:
         while reached < target - 1e-14 * max(1.0, abs(target)):
             aim = min(target, reached + increment)
             direct = self.settings.viscous_continuation == "always"
+            non_associated = (not self.elastic_only
+                              and self.material.dilatancy_deg < self.material.friction_deg)
             if direct:
                 ok, iterations, norms, reason = False, 0, [], "continuation requested"
             else:
-                ok, iterations, norms, reason = self._newton(aim)
+                # non-associated flow: a cycling first attempt is abandoned early
+                ok, iterations, norms, reason = self._newton(
+                    aim, stall=self.settings.stall_iterations if non_associated else 0)
             record = StepRecord(aim, iterations, [float(n) for n in norms], ok, reason)
             rounds = 0
             while (not ok and self.homogeneous and not direct and rounds < self.settings.max_step_cuts
@@ -445,13 +533,21 @@ class ElastoplasticSolver:
                 ok, more, more_norms, reason = self._newton(aim, restart=False)
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
                 record = StepRecord(aim, record.iterations + more, norms, ok, reason)
+            if (not ok and not direct and non_associated
+                    and self.settings.dilatancy_continuation == "on-failure"):
+                self.log(f"  load factor {aim:.6f}: Newton failed ({reason}); dilatancy continuation "
+                         f"from psi = {self.material.friction_deg if self.settings.dilatancy_start is None else self.settings.dilatancy_start:g}")
+                self._restore(reached)
+                ok, more, norms, reason, stages = self._dilatancy_continuation(aim)
+                record = StepRecord(aim, record.iterations + more, [float(n) for n in norms], ok, reason,
+                                    stages=[{"first_attempt": record.residual_norms}] + stages)
             if not ok and self.settings.viscous_continuation in ("on-failure", "always"):
                 if not direct:
                     self.log(f"  load factor {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
                 self._restore(reached)
                 ok, iterations, norms, reason, stages = self._continuation(aim)
                 record = StepRecord(aim, record.iterations + iterations, [float(n) for n in norms], ok,
-                                    reason, stages=[{"first_attempt": record.residual_norms}] + stages)
+                                    reason, stages=(record.stages or [{"first_attempt": record.residual_norms}]) + stages)
             self.steps.append(record)
             iterations, norms = record.iterations, record.residual_norms
             if ok:
@@ -474,13 +570,19 @@ class ElastoplasticSolver:
                 cuts += 1
                 self.log(f"step cut: load factor {aim:.6f} failed after {iterations} iterations ({reason}); "
                          f"|R| {norms[-1]:.3e}")
-                if cuts > self.settings.max_step_cuts:
+                # c = 0 under gravity alone, first step from the unloaded state: a smaller
+                # increment is the same problem scaled (homogeneous of degree 1), so a step
+                # cut replays the same failure; stop now with the reason
+                replay = self.homogeneous and reached == 0.0
+                if cuts > self.settings.max_step_cuts or replay:
                     self.timings.total += time.perf_counter() - t_start
                     if progress and self.comm.rank == 0:
                         print(file=sys.stderr)
+                    why = ("; c = 0 and gravity only: a smaller first step is the same problem scaled, "
+                           "so step cuts cannot help" if replay else "")
                     raise SolveFailed(
                         f"Newton failed at load factor {aim:.6g} ({reason}) after {cuts - 1} step cuts; "
-                        f"last converged load factor {reached:.6g}", reached, float(norms[-1]))
+                        f"last converged load factor {reached:.6g}{why}", reached, float(norms[-1]))
                 increment /= 2
         if progress and self.comm.rank == 0:
             print(file=sys.stderr)
