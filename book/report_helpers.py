@@ -437,8 +437,8 @@ def render_plastic_zone(folder, wedge_angles_deg=(), spacing=None, grid=None, ax
 def step_history(step) -> list[tuple[str, list]]:
     """The Newton history of one load-step attempt as [(label, residual norms)] pieces:
     one piece for a plain attempt; for an attempt that went through the solver's
-    viscoplastic continuation (``steps[].stages`` in summary.json), the first plain attempt
-    and then one piece per stage (label 'beta = ...', or 'inviscid')."""
+    dilatancy or viscoplastic continuation (``steps[].stages`` in summary.json), the first
+    plain attempt and then one piece per stage (label 'ψ = ...', 'β = ...', or 'inviscid')."""
     stages = step.get("stages") or []
     if not stages:
         return [("", list(step["residual_norms"]))]
@@ -446,6 +446,8 @@ def step_history(step) -> list[tuple[str, list]]:
     for stage in stages:
         if "first_attempt" in stage:
             pieces.append(("plain Newton", list(stage["first_attempt"])))
+        elif "dilatancy_deg" in stage:  # a stage of the dilatancy continuation
+            pieces.append((f"ψ = {stage['dilatancy_deg']:g}", list(stage["residual_norms"])))
         else:
             beta = stage.get("beta")
             pieces.append(("inviscid" if beta is None else f"β = {beta:g}", list(stage["residual_norms"])))

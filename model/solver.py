@@ -24,6 +24,26 @@ growing residual) is cut in half and retried from the last converged state, up t
 ``max_step_cuts`` times; if it still fails, the solver stops, keeps the last converged
 state and raises ``SolveFailed`` saying where.
 
+Non-associated flow (psi < phi). The perfectly plastic main-plane tangent is then not
+elliptic: its acoustic tensor has a negative determinant in some direction (phi = 30:
+-0.036 of the elastic value at psi = 0, -0.023 at psi = 5, -0.007 at psi = 15; exactly 0
+for psi = phi). At the converged below-repose states on the default mesh the Jacobian has
+eigenvalues, relative to the elastic stiffness (J v = lambda K v), with negative real parts
+for psi = 0 and 5 (none for psi = 15 or 30), the smallest |lambda| about 1e-3. The
+converged states have no apex and no edge returns (all main plane): the apex return is not
+the cause. Plain Newton from the unloaded state stalls with a short line-search step while
+a few dozen quadrature points on the elastic-plastic boundary, inside the pile, flip between
+elastic and plastic from one iteration to the next. Cure, in order, for a failing step:
+(1) the first attempt is abandoned once it stalls (``stall_iterations``); (2) dilatancy
+continuation: the same step solved for psi = phi (associated: Newton converges), then for
+decreasing psi, each solution the initial guess of the next (``_dilatancy_continuation``);
+(3) the Duvaut-Lions viscoplastic continuation. Both continuations only build the initial
+guess: the accepted state solves the inviscid problem for the target psi to full
+tolerance, so it does not depend on the path (tests/test_non_associated.py). Limits found:
+on meshes of about 26k cells below repose the psi path stops near psi = 12.4 deg (a fold:
+even steps of 0.15 deg fail) and the viscous path stalls from beta = 100 on; see the book,
+chapter 6.
+
 Vector conventions (see ``material.py``): stress [sxx, syy, szz, sxy]; strain
 [exx, eyy, ezz, exy] with tensor shear; plane strain, so ezz = 0 from the displacement.
 """
@@ -71,7 +91,8 @@ class NewtonSettings:
     # not halved over this many iterations is abandoned: with non-associated flow Newton
     # can cycle for ever between a few points on the elastic-plastic boundary
     stall_iterations: int = 10         # 0: never abandon early
-    # dilatancy continuation (psi < phi only): "on-failure" (before the viscous one) or "never".
+    # dilatancy continuation (psi < phi only): "on-failure" (before the viscous one), "always"
+    # (instead of a first plain Newton attempt) or "never".
     # The step is solved for psi = dilatancy_start (None: phi, associated), then psi is
     # lowered to the target in steps of at most dilatancy_step degrees (halved on failure,
     # down to dilatancy_min_step); each converged psi is the initial guess of the next
@@ -409,8 +430,9 @@ class ElastoplasticSolver:
 
         s = self.settings
         for k, beta in enumerate(s.viscous_schedule):
-            stage(beta, restart=(k == 0), rtol=s.continuation_rtol, max_iterations=s.max_iterations,
-                  stall=s.stall_iterations)
+            # (no stall test here: a regularised stage that converges slowly is still the
+            # path; on the default below-repose mesh, psi = 0, beta = 1e5 needed 25 iterations)
+            stage(beta, restart=(k == 0), rtol=s.continuation_rtol, max_iterations=s.max_iterations)
             if beta >= s.inviscid_attempt_from:
                 u_stage = self.u.x.array.copy()
                 ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.inviscid_attempt_iterations,
@@ -418,7 +440,8 @@ class ElastoplasticSolver:
                 if ok:
                     return ok, total, norms, reason, stages
                 self.u.x.array[:] = u_stage  # back to the regularised solution, raise beta
-        ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations)
+        ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations,
+                                     stall=s.stall_iterations)
         return ok, total, norms, reason, stages
 
     def _dilatancy_continuation(self, aim):
@@ -460,7 +483,7 @@ class ElastoplasticSolver:
                     psi_done, u_done = psi_aim, self.u.x.array.copy()
                     if psi_done <= target.dilatancy_deg:
                         break
-                    step = min(2.0 * step, s.dilatancy_step)
+                    step = min(1.5 * step, s.dilatancy_step)  # (doubling re-tried failed steps)
                 else:
                     if psi_done is None:
                         reason = f"dilatancy continuation: no convergence at the start psi = {psi_aim:g} ({reason})"
@@ -515,7 +538,8 @@ class ElastoplasticSolver:
             direct = self.settings.viscous_continuation == "always"
             non_associated = (not self.elastic_only
                               and self.material.dilatancy_deg < self.material.friction_deg)
-            if direct:
+            dilatancy_first = non_associated and self.settings.dilatancy_continuation == "always"
+            if direct or dilatancy_first:
                 ok, iterations, norms, reason = False, 0, [], "continuation requested"
             else:
                 # non-associated flow: a cycling first attempt is abandoned early
@@ -534,8 +558,8 @@ class ElastoplasticSolver:
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
                 record = StepRecord(aim, record.iterations + more, norms, ok, reason)
             if (not ok and not direct and non_associated
-                    and self.settings.dilatancy_continuation == "on-failure"):
-                self.log(f"  load factor {aim:.6f}: Newton failed ({reason}); dilatancy continuation "
+                    and self.settings.dilatancy_continuation in ("on-failure", "always")):
+                self.log(f"  load factor {aim:.6f}: Newton: {reason}; dilatancy continuation "
                          f"from psi = {self.material.friction_deg if self.settings.dilatancy_start is None else self.settings.dilatancy_start:g}")
                 self._restore(reached)
                 ok, more, norms, reason, stages = self._dilatancy_continuation(aim)

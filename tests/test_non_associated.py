@@ -1,0 +1,129 @@
+"""Non-associated flow (psi < phi): why plain Newton stalls, and the continuations that cure
+it on the default meshes. Coarse meshes, a few seconds each."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from conftest import COARSE
+
+
+def _solver(scene_name, *overrides, **settings):
+    from meshes.pile import pile_msh_path
+    from model import fem_compat as fc
+    from model.pile_problem import problem_from_scene
+    from model.scene import load_scene
+    from model.solver import ElastoplasticSolver
+
+    problem = problem_from_scene(load_scene(scene_name, COARSE + list(overrides)))
+    newton = dataclasses.replace(problem.newton, **settings)
+    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    return ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
+                               unit_weight=problem.unit_weight, degree=problem.degree, settings=newton)
+
+
+def _acoustic_min_det(D4, C4):
+    """min over in-plane directions n of det(n.D.n) / det(n.C.n) (plane strain)."""
+    index = {(0, 0): 0, (1, 1): 1, (0, 1): 3, (1, 0): 3}
+
+    def tensor(M):
+        T = np.zeros((2, 2, 2, 2))
+        for (i, j), a in index.items():
+            for (k, l), b in index.items():
+                T[i, j, k, l] = M[a, b] * (0.5 if k != l else 1.0)
+        return T
+
+    T, Te = tensor(D4), tensor(C4)
+    ratios = []
+    for angle in np.linspace(0.0, math.pi, 1801):
+        n = np.array([math.cos(angle), math.sin(angle)])
+        ratios.append(np.linalg.det(np.einsum("i,ijkl,l->jk", n, T, n))
+                      / np.linalg.det(np.einsum("i,ijkl,l->jk", n, Te, n)))
+    return min(ratios)
+
+
+def test_non_associated_perfectly_plastic_tangent_is_not_elliptic():
+    """The cause of the stall: for psi < phi the main-plane tangent has an acoustic tensor
+    with a negative determinant in some direction (loss of ellipticity), for psi = phi it
+    is singular (det = 0, the shear band of the limit state) but not negative."""
+    from model.material import MAIN_PLANE, MohrCoulomb
+
+    trial = np.array([[-1.0, -4.0, -2.0, 0.3]])
+    dets = {}
+    for psi in (0.0, 5.0, 15.0, 30.0):
+        material = MohrCoulomb(1000.0, 0.3, 0.0, 30.0, psi)
+        result = material.return_map(trial)
+        assert result.return_type[0] == MAIN_PLANE
+        dets[psi] = _acoustic_min_det(result.tangent[0], material.elastic_stiffness())
+    assert dets[0.0] < dets[5.0] < dets[15.0] < -1e-3
+    assert abs(dets[30.0]) < 1e-6
+    # the Duvaut-Lions tangent (C + beta D) / (1 + beta) is elliptic for small beta only
+    material = MohrCoulomb(1000.0, 0.3, 0.0, 30.0, 0.0)
+    C, D = material.elastic_stiffness(), material.return_map(trial).tangent[0]
+    assert _acoustic_min_det((C + 10.0 * D) / 11.0, C) > 0
+    assert _acoustic_min_det((C + 100.0 * D) / 101.0, C) < 0
+
+
+@pytest.mark.parametrize("psi", [0.0, 5.0])
+def test_three_paths_reach_the_same_inviscid_solution(psi):
+    """Plain Newton, the dilatancy continuation (psi from phi down) and the viscoplastic
+    continuation are only different initial-guess paths for the same inviscid step problem:
+    the accepted stresses agree to the solver tolerance (regularisation independence)."""
+    stresses = {}
+    for name, settings in (("plain", dict(dilatancy_continuation="never", viscous_continuation="never",
+                                          stall_iterations=0, max_iterations=60)),
+                           ("dilatancy", dict(dilatancy_continuation="always", viscous_continuation="never")),
+                           ("viscous", dict(dilatancy_continuation="never", viscous_continuation="always"))):
+        solver = _solver("below-repose", f"material.dilatancy_deg={psi}", **settings)
+        solver.solve(1)
+        step = solver.steps[-1]
+        assert step.converged
+        assert step.residual_norms[-1] <= 1e-10 * solver.external_unit_norm + 1e-13
+        if name == "dilatancy":
+            path = [stage["dilatancy_deg"] for stage in step.stages[1:]]
+            assert path[0] == 30.0 and path[-1] == psi and len(path) >= 3
+            assert step.stages[-1]["converged"]
+        if name == "viscous":
+            assert any(stage.get("beta") for stage in step.stages[1:])
+        stresses[name] = solver.stress_n.copy()
+        assert not np.any(solver._result.return_type == 4)  # no apex point in the accepted state
+    scale = np.abs(stresses["plain"]).max()
+    for name in ("dilatancy", "viscous"):
+        assert np.abs(stresses[name] - stresses["plain"]).max() <= 1e-8 * scale, name
+
+
+def test_dilatancy_continuation_leaves_the_target_material_in_place():
+    solver = _solver("below-repose", "material.dilatancy_deg=5", dilatancy_continuation="always",
+                     viscous_continuation="never")
+    material = solver.material
+    solver.solve(2)
+    assert solver.material is material and solver.material.dilatancy_deg == 5.0
+    assert solver._apex_jacobian == 0.0
+    # the second step (a scaled copy for c = 0) needs no continuation... but "always" runs it
+    assert all(step.converged for step in solver.steps)
+
+
+def test_stall_detection_abandons_a_cycling_newton_early():
+    """A stage whose residual does not halve in stall_iterations iterations is stopped with
+    the reason, not run to max_iterations."""
+    solver = _solver("below-repose", "material.dilatancy_deg=0", "mesh.size=0.03", "mesh.apex_size=0.005",
+                     "mesh.surface_size=0.015")
+    solver.settings.max_iterations = 60
+    ok, iterations, norms, reason = solver._newton(1.0, stall=10)
+    assert not ok and reason.startswith("stalled") and iterations < 60
+
+
+def test_cohesionless_first_step_failure_stops_without_step_cuts():
+    """c = 0, gravity only: the failing first step is the same problem at any size, so the
+    solve stops after one attempt (with all continuations), saying why."""
+    from model.solver import SolveFailed
+
+    solver = _solver("below-repose", "base.condition=frictionless", "solver.max_iterations=15")
+    with pytest.raises(SolveFailed) as info:
+        solver.solve(5)
+    assert "step cuts cannot help" in str(info.value)
+    assert info.value.load_factor_reached == 0.0 and info.value.residual_stalled_at > 0
+    assert len(solver.steps) == 1
