@@ -39,10 +39,11 @@ continuation: the same step solved for psi = phi (associated: Newton converges),
 decreasing psi, each solution the initial guess of the next (``_dilatancy_continuation``);
 (3) the Duvaut-Lions viscoplastic continuation. Both continuations only build the initial
 guess: the accepted state solves the inviscid problem for the target psi to full
-tolerance, so it does not depend on the path (tests/test_non_associated.py). Limits found:
-on meshes of about 26k cells below repose the psi path stops near psi = 12.4 deg (a fold:
-even steps of 0.15 deg fail) and the viscous path stalls from beta = 100 on; see the book,
-chapter 6.
+tolerance, so it does not depend on the path (tests/test_non_associated.py). Measured
+below repose: psi = 0 converges on 6.6k cells, psi = 5 on 19.4k cells (199 iterations);
+the psi path ends at a larger psi the finer the mesh (psi = 0 stops at 2.9 deg on 13.5k
+cells, 4.7 deg on 19.4k, near 12.4 deg on 26k in an exploratory run) and the viscous path stalls from
+beta = 100 on at 26k cells; see the book, chapter 6.
 
 Vector conventions (see ``material.py``): stress [sxx, syy, szz, sxy]; strain
 [exx, eyy, ezz, exy] with tensor shear; plane strain, so ezz = 0 from the displacement.
@@ -101,7 +102,7 @@ class NewtonSettings:
     dilatancy_step: float = 5.0
     dilatancy_min_step: float = 0.5
     # stiffness (fraction of C) given in the Jacobian, never in the residual, to points
-    # returned to the apex during a continuation (their exact tangent is 0, which makes the
+    # returned to the apex during the dilatancy continuation (their exact tangent is 0, which makes the
     # tangent of a cell with all its points there singular)
     apex_jacobian_stiffness: float = 1e-3
 
