@@ -241,7 +241,7 @@ def limit_load_settings(**changes) -> NewtonSettings:
     cuts per trial (the bracketing does the load search; continuation near collapse
     costs hundreds of iterations per failed trial and cannot find what does not
     exist). Keyword arguments override fields."""
-    base = dict(viscous_continuation="never", max_step_cuts=2, max_iterations=30)
+    base = dict(viscous_continuation="never", dilatancy_continuation="never", max_step_cuts=2, max_iterations=30)
     base.update(changes)
     return NewtonSettings(**base)
 

@@ -193,6 +193,7 @@ def _experiment_phase(solver, experiment, say):
     # a probe increment that fails is the experiment's answer (the force cannot be held),
     # not a step to rescue: no viscoplastic continuation, a few step cuts to locate it
     solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
+                                          dilatancy_continuation="never",
                                           max_step_cuts=min(solver.settings.max_step_cuts, PROBE_STEP_CUTS),
                                           max_iterations=min(solver.settings.max_iterations, PROBE_ITERATIONS))
     monitor = fc.compile_form(experiment.pop("measure")(solver.u))
