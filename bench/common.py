@@ -144,10 +144,12 @@ def say(*args):
 class TimedMaterial:
     """Proxy of a ``MohrCoulomb`` that times (and optionally records) ``return_map``."""
 
-    def __init__(self, material, record: bool = False):
+    def __init__(self, material, record: bool = False, owner=None):
         self._material = material
-        self.record = [] if record else None
-        self.reset()
+        self._owner = owner if owner is not None else self   # whose counters this proxy adds to
+        if owner is None:
+            self.record = [] if record else None
+            self.reset()
 
     def reset(self):
         self.seconds = 0.0
@@ -157,14 +159,20 @@ class TimedMaterial:
     def __getattr__(self, name):  # everything but return_map goes to the material
         return getattr(self._material, name)
 
+    def with_dilatancy(self, dilatancy_deg):
+        """The solver's dilatancy continuation swaps the material: keep timing it, into
+        the same counters."""
+        return TimedMaterial(self._material.with_dilatancy(dilatancy_deg), owner=self._owner)
+
     def return_map(self, stress_trial):
-        if self.record is not None:
-            self.record.append(np.array(stress_trial, copy=True))
+        owner = self._owner
+        if owner.record is not None:
+            owner.record.append(np.array(stress_trial, copy=True))
         t0 = time.perf_counter()
         result = self._material.return_map(stress_trial)
-        self.seconds += time.perf_counter() - t0
-        self.calls += 1
-        self.points += len(stress_trial)
+        owner.seconds += time.perf_counter() - t0
+        owner.calls += 1
+        owner.points += len(stress_trial)
         return result
 
 

@@ -121,6 +121,7 @@ non-finite input raises ``ValueError``.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -319,6 +320,10 @@ class MohrCoulomb:
         S[[0, 1, 2], [0, 1, 2]] = 1.0 / E
         S[3, 3] = (1.0 + nu) / E  # = 1 / (2 G)
         return S
+
+    def with_dilatancy(self, dilatancy_deg: float) -> "MohrCoulomb":
+        """The same material with another dilatancy angle (validated like any other)."""
+        return dataclasses.replace(self, dilatancy_deg=dilatancy_deg)
 
     # -------------------------------------------------------- yield function
     def yield_function(self, stress) -> np.ndarray:

@@ -666,7 +666,7 @@ class ElastoplasticSolver:
         self._apex_jacobian = s.apex_jacobian_stiffness
         try:
             while True:
-                self.material = dataclasses.replace(target, dilatancy_deg=psi_aim)
+                self.material = target.with_dilatancy(psi_aim)
                 ok, iterations, norms, reason = self._newton(aim, restart=psi_done is None, stall=s.stall_iterations)
                 total += iterations
                 stages.append({"dilatancy_deg": psi_aim, "iterations": iterations, "converged": ok,

@@ -127,3 +127,12 @@ def test_cohesionless_first_step_failure_stops_without_step_cuts():
     assert "step cuts cannot help" in str(info.value)
     assert info.value.load_factor_reached == 0.0 and info.value.residual_stalled_at > 0
     assert len(solver.steps) == 1
+
+
+def test_with_dilatancy_is_a_validated_copy():
+    from model.material import MaterialParameterError, MohrCoulomb
+    m = MohrCoulomb(E=1000.0, nu=0.3, cohesion=0.0, friction_deg=30.0, dilatancy_deg=30.0)
+    lowered = m.with_dilatancy(5.0)
+    assert lowered.dilatancy_deg == 5.0 and m.dilatancy_deg == 30.0 and lowered.friction_deg == 30.0
+    with pytest.raises(MaterialParameterError):
+        m.with_dilatancy(35.0)
