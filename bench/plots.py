@@ -59,19 +59,24 @@ SPLIT_ORDER = ["residual assembly", "Jacobian assembly", "LU symbolic", "LU nume
                "linear other", "strain evaluation", "return map", "trial stress + scatter", "other"]
 
 
-def fig_newton_split(ns):
-    scenes = list(ns["scenes"])
-    fig, ax = plt.subplots(figsize=(10, 1.2 + 0.9 * len(scenes)))
+def _split_bars(ax, fractions):
+    """One horizontal bar per row, stacked by SPLIT_ORDER (percent of the solve time),
+    labelled inside when wider than 4 %."""
     cmap = plt.get_cmap("tab10")
-    for i, s in enumerate(scenes):
+    for i, frac in enumerate(fractions):
         left = 0.0
-        frac = ns["scenes"][s]["split_fraction"]
         for k, name in enumerate(SPLIT_ORDER):
             v = 100 * frac.get(name, 0.0)
             ax.barh(i, v, left=left, color=cmap(k), label=name if i == 0 else None)
             if v > 4:
                 ax.text(left + v / 2, i, f"{v:.0f}", ha="center", va="center", fontsize=8, color="white")
             left += v
+
+
+def fig_newton_split(ns):
+    scenes = list(ns["scenes"])
+    fig, ax = plt.subplots(figsize=(10, 1.2 + 0.9 * len(scenes)))
+    _split_bars(ax, [ns["scenes"][s]["split_fraction"] for s in scenes])
     ax.set_yticks(range(len(scenes)),
                   [f"{s}\n{ns['scenes'][s]['cells']} cells, {ns['scenes'][s]['newton_iterations']} its" for s in scenes])
     ax.set_xlabel("share of the plastic solve (%)")
@@ -293,17 +298,7 @@ def fig_targets_profile(tg):
     solve (shares of ``timings.total``), with Newton iterations and return-map calls."""
     cases = list(tg["cases"])
     fig, ax = plt.subplots(figsize=(10, 1.2 + 0.9 * len(cases)))
-    cmap = plt.get_cmap("tab10")
-    for i, c in enumerate(cases):
-        d = tg["cases"][c]
-        frac = d.get("split_fraction") or {}
-        left = 0.0
-        for k, name in enumerate(SPLIT_ORDER):
-            v = 100 * frac.get(name, 0.0)
-            ax.barh(i, v, left=left, color=cmap(k), label=name if i == 0 else None)
-            if v > 4:
-                ax.text(left + v / 2, i, f"{v:.0f}", ha="center", va="center", fontsize=8, color="white")
-            left += v
+    _split_bars(ax, [tg["cases"][c].get("split_fraction") or {} for c in cases])
     ax.set_yticks(range(len(cases)), [
         f"{c}\n{tg['cases'][c]['cells']} cells, {tg['cases'][c]['newton_iterations_total']} its, "
         f"{tg['cases'][c]['return_map']['calls']} return maps, {tg['cases'][c]['timings']['total']:.1f} s"

@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 
 import math
-import pathlib
 
 from meshes.pile import AXIS, SEGMENT_TAG0, MeshParameterError, PileMeshSpec, base_tags
 
