@@ -87,7 +87,11 @@ class NewtonSettings:
     line_search_max: int = 8      # backtracking halvings per Newton iteration (0: plain Newton)
     # viscoplastic continuation: "on-failure" (retry a failed step), "always", or "never"
     viscous_continuation: str = "on-failure"
-    viscous_schedule: tuple = (1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6)
+    # beta from viscous_schedule[0] to viscous_schedule[-1], times viscous_growth per stage
+    # (square-rooted after a failed stage, down to viscous_min_growth)
+    viscous_schedule: tuple = (1.0, 1e6)
+    viscous_growth: float = 10.0
+    viscous_min_growth: float = 1.3
     inviscid_attempt_from: float = 1e3   # from this beta on, try the inviscid problem after each stage
     inviscid_attempt_iterations: int = 15
     continuation_rtol: float = 1e-6
@@ -596,10 +600,17 @@ class ElastoplasticSolver:
 
         sigma = (sigma_trial + beta R(sigma_trial)) / (1 + beta), tangent
         (C + beta D) / (1 + beta): beta = 0 is elastic, beta -> infinity the inviscid
-        return R. Each stage with a larger beta starts from the previous stage's
-        displacement, solved to a loose tolerance; the last stage is the inviscid problem
-        (beta = None) to the full tolerance, so the accepted solution does not depend on
-        the regularisation: it is only a path to a good starting point for Newton."""
+        return R. beta is raised geometrically from ``viscous_schedule[0]``, by a factor
+        ``viscous_growth`` at first; each stage starts from the last *converged* stage
+        (solved to ``continuation_rtol``). A stage that fails is retried from that state
+        with the square root of the factor, down to ``viscous_min_growth`` (a converged stage
+        raises it to the power 1.5 again, up to ``viscous_growth``): a failed stage
+        is never built upon (on 20k cells a diverged beta = 1000 stage left a state whose
+        tangent MUMPS could not factorise, and every later stage failed from it). From
+        beta = ``inviscid_attempt_from`` on, each converged stage is also tried as the
+        start of the inviscid problem (beta = None) at full tolerance, which alone is
+        accepted, so the solution does not depend on the regularisation: it is only a path
+        to a good starting point for Newton."""
         stages, total = [], 0
         ok, norms, reason = False, [], ""
 
@@ -617,24 +628,49 @@ class ElastoplasticSolver:
             total += iterations
             stages.append({"beta": beta, "iterations": iterations, "residual_norms": [float(n) for n in norms],
                            "converged": ok})
-            self.log(f"    beta {'inf' if beta is None else f'{beta:g}':>6}: {iterations:2d} iterations, "
+            self.log(f"    beta {'inf' if beta is None else f'{beta:g}':>8}: {iterations:2d} iterations, "
                      f"|R| {norms[-1]:.3e} ({reason})")
             return result
 
         s = self.settings
-        for k, beta in enumerate(s.viscous_schedule):
-            # (no stall test here: a regularised stage that converges slowly is still the
-            # path; on the default below-repose mesh, psi = 0, beta = 1e5 needed 25 iterations)
-            stage(beta, restart=(k == 0), rtol=s.continuation_rtol, max_iterations=s.max_iterations)
-            if beta >= s.inviscid_attempt_from:
-                u_stage = self.u.x.array.copy()
-                ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.inviscid_attempt_iterations,
-                                             stall=s.stall_iterations)
-                if ok:
-                    return ok, total, norms, reason, stages
-                self.u.x.array[:] = u_stage  # back to the regularised solution, raise beta
+        schedule = tuple(s.viscous_schedule)
+        beta, growth = float(schedule[0]), float(s.viscous_growth)
+        beta_max = float(schedule[-1])
+        beta_done, u_done = None, None
+        # (no stall test in the regularised stages: one that converges slowly is still the
+        # path; on the default below-repose mesh, psi = 0, beta = 1e5 needed 25 iterations)
+        while True:
+            ok, _, norms, reason = stage(beta, restart=beta_done is None, rtol=s.continuation_rtol,
+                                         max_iterations=s.max_iterations)
+            if ok:
+                if beta_done is not None:
+                    growth = min(growth ** 1.5, float(s.viscous_growth))  # (after a cut: recover)
+                beta_done, u_done = beta, self.u.x.array.copy()
+                if beta >= s.inviscid_attempt_from or beta >= beta_max:
+                    ok, _, norms, reason = stage(None, restart=False, rtol=None,
+                                                 max_iterations=s.inviscid_attempt_iterations,
+                                                 stall=s.stall_iterations)
+                    if ok:
+                        return ok, total, norms, reason, stages
+                    self.u.x.array[:] = u_done  # back to the regularised solution, raise beta
+                if beta >= beta_max:
+                    break
+            else:
+                if beta_done is None:
+                    reason = f"viscous continuation: no convergence at the first beta = {beta:g} ({reason})"
+                    return False, total, norms, reason, stages
+                self.u.x.array[:] = u_done
+                growth = math.sqrt(growth)
+                if growth < s.viscous_min_growth:
+                    break
+            beta = min(beta_max, (beta_done if beta_done is not None else beta) * growth)
+        # last resort: the inviscid problem from the last converged stage, all iterations
+        self.u.x.array[:] = u_done
         ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations,
                                      stall=s.stall_iterations)
+        if not ok:
+            reason = (f"viscous continuation stopped at beta = {beta_done:g} (largest converged; "
+                      f"inviscid problem from there: {reason})")
         return ok, total, norms, reason, stages
 
     def _dilatancy_continuation(self, aim):
@@ -822,21 +858,31 @@ class ElastoplasticSolver:
                 ok, more, more_norms, reason = self._newton(aim, restart=False)
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
                 record = StepRecord(aim, record.iterations + more, norms, ok, reason, load=load)
-            if (not ok and not direct and non_associated
-                    and self.settings.dilatancy_continuation in ("on-failure", "always")):
-                self.log(f"  {label} {aim:.6f}: Newton: {reason}; dilatancy continuation "
-                         f"from psi = {self.material.friction_deg if self.settings.dilatancy_start is None else self.settings.dilatancy_start:g}")
+            # continuations for a failing step: the requested ("always") one first, then the
+            # "on-failure" ones, viscous before dilatancy (below repose, psi = 0, 13.5k cells:
+            # the viscous path converged in 127 iterations, the dilatancy path stopped at
+            # psi = 0.86 after 500)
+            order = (["dilatancy"] if dilatancy_first else []) + (["viscous"] if direct else [])
+            if self.settings.viscous_continuation == "on-failure":
+                order.append("viscous")
+            if non_associated and self.settings.dilatancy_continuation == "on-failure":
+                order.append("dilatancy")
+            for path in order:
+                if ok:
+                    break
+                first = record.stages or [{"first_attempt": record.residual_norms}]
                 self._restore(reached)
-                ok, more, norms, reason, stages = self._dilatancy_continuation(aim)
+                if path == "dilatancy":
+                    psi_start = (self.material.friction_deg if self.settings.dilatancy_start is None
+                                 else self.settings.dilatancy_start)
+                    self.log(f"  {label} {aim:.6f}: Newton: {reason}; dilatancy continuation from psi = {psi_start:g}")
+                    ok, more, norms, reason, stages = self._dilatancy_continuation(aim)
+                else:
+                    if not direct:
+                        self.log(f"  {label} {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
+                    ok, more, norms, reason, stages = self._continuation(aim)
                 record = StepRecord(aim, record.iterations + more, [float(n) for n in norms], ok, reason,
-                                    stages=[{"first_attempt": record.residual_norms}] + stages, load=load)
-            if not ok and self.settings.viscous_continuation in ("on-failure", "always"):
-                if not direct:
-                    self.log(f"  {label} {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
-                self._restore(reached)
-                ok, iterations, norms, reason, stages = self._continuation(aim)
-                record = StepRecord(aim, record.iterations + iterations, [float(n) for n in norms], ok,
-                                    reason, stages=(record.stages or [{"first_attempt": record.residual_norms}]) + stages, load=load)
+                                    stages=first + stages, load=load)
             self.steps.append(record)
             iterations, norms = record.iterations, record.residual_norms
             if ok:

@@ -67,6 +67,27 @@ def test_non_associated_perfectly_plastic_tangent_is_not_elliptic():
     assert _acoustic_min_det((C + 100.0 * D) / 101.0, C) < 0
 
 
+def test_ellipticity_module_matches_the_direct_acoustic_test():
+    """model.ellipticity (vectorised, used by the book) against the loop above: the
+    acoustic ratio of C itself is 1, of the associated tangent 0, of psi = 0 negative and
+    the same number; beta_c brackets the sign change of the blended tangent."""
+    from model.ellipticity import acoustic_ratio, viscous_ellipticity_limit
+    from model.material import MohrCoulomb
+
+    trial = np.array([[-2.0, -1.0, -1.5, 0.7]])
+    for psi in (0.0, 15.0, 30.0):
+        material = MohrCoulomb(1000.0, 0.3, 0.0, 30.0, psi)
+        C, D = material.elastic_stiffness(), material.return_map(trial).tangent[0]
+        assert acoustic_ratio(C, C)[0] == pytest.approx(1.0, abs=1e-12)
+        assert acoustic_ratio(D, C)[0] == pytest.approx(_acoustic_min_det(D, C), abs=1e-6)
+        beta_c = viscous_ellipticity_limit(D, C)
+        if psi == 30.0:
+            assert beta_c == float("inf")
+            continue
+        assert _acoustic_min_det((C + 0.99 * beta_c * D) / (1 + 0.99 * beta_c), C) > 0
+        assert _acoustic_min_det((C + 1.01 * beta_c * D) / (1 + 1.01 * beta_c), C) < 0
+
+
 @pytest.mark.parametrize("psi", [0.0, 5.0])
 def test_three_paths_reach_the_same_inviscid_solution(psi):
     """Plain Newton, the dilatancy continuation (psi from phi down) and the viscoplastic
