@@ -34,16 +34,22 @@ converged states have no apex and no edge returns (all main plane): the apex ret
 the cause. Plain Newton from the unloaded state stalls with a short line-search step while
 a few dozen quadrature points on the elastic-plastic boundary, inside the pile, flip between
 elastic and plastic from one iteration to the next. Cure, in order, for a failing step:
-(1) the first attempt is abandoned once it stalls (``stall_iterations``); (2) dilatancy
-continuation: the same step solved for psi = phi (associated: Newton converges), then for
-decreasing psi, each solution the initial guess of the next (``_dilatancy_continuation``);
-(3) the Duvaut-Lions viscoplastic continuation. Both continuations only build the initial
+(1) the first attempt is abandoned once it stalls (``stall_iterations``); (2) the
+Duvaut-Lions viscoplastic continuation (``_continuation``): beta raised geometrically,
+each stage started from the last converged one, a failed stage retried with a smaller
+growth factor; (3) the dilatancy continuation: the same step solved for psi = phi
+(associated: Newton converges), then for decreasing psi, each solution the initial guess
+of the next (``_dilatancy_continuation``). Both continuations only build the initial
 guess: the accepted state solves the inviscid problem for the target psi to full
-tolerance, so it does not depend on the path (tests/test_non_associated.py). Measured
-below repose: psi = 0 converges on 6.6k cells, psi = 5 on 19.4k cells (199 iterations);
-the psi path ends at a larger psi the finer the mesh (psi = 0 stops at 2.9 deg on 13.5k
-cells, 4.7 deg on 19.4k, near 12.4 deg on 26k in an exploratory run) and the viscous path stalls from
-beta = 100 on at 26k cells; see the book, chapter 6.
+tolerance. The regularised tangent (C + beta D)/(1 + beta) itself stops being elliptic at
+beta_c of about 25 for psi = 0 (``ellipticity.py``; it depends a little on the stress
+state), so past beta_c the stages are as hard as
+the inviscid problem; the discretisation keeps them solvable up to a beta that falls
+with the mesh size. On 6.6k cells the inviscid psi = 0 solution reached by different
+paths is the same to 1e-12 (tests/test_non_associated.py); on 13.5k cells two paths end
+at two different converged solutions, 0.3 % apart in L2 (1.6 % at worst): the
+non-elliptic discrete problem no longer has a unique solution. Measurements in the book,
+chapter 6.
 
 Vector conventions (see ``material.py``): stress [sxx, syy, szz, sxy]; strain
 [exx, eyy, ezz, exy] with tensor shear; plane strain, so ezz = 0 from the displacement.
