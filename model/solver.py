@@ -873,6 +873,8 @@ class ElastoplasticSolver:
                 order.append("viscous")
             if non_associated and self.settings.dilatancy_continuation == "on-failure":
                 order.append("dilatancy")
+            # the one-line reason of a failed step names every attempt, in order
+            attempts = [] if (direct or dilatancy_first) else [f"Newton: {reason}"]
             for path in order:
                 if ok:
                     break
@@ -887,6 +889,9 @@ class ElastoplasticSolver:
                     if not direct:
                         self.log(f"  {label} {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
                     ok, more, norms, reason, stages = self._continuation(aim)
+                attempts.append(reason)
+                if not ok:
+                    reason = "; then ".join(attempts)
                 record = StepRecord(aim, record.iterations + more, [float(n) for n in norms], ok, reason,
                                     stages=first + stages, load=load)
             self.steps.append(record)

@@ -146,6 +146,8 @@ def test_cohesionless_first_step_failure_stops_without_step_cuts():
     with pytest.raises(SolveFailed) as info:
         solver.solve(5)
     assert "step cuts cannot help" in str(info.value)
+    # the one line names every attempt: plain Newton, then the viscoplastic continuation
+    assert "(Newton: " in str(info.value) and "; then viscous continuation" in str(info.value)
     assert info.value.load_factor_reached == 0.0 and info.value.residual_stalled_at > 0
     assert len(solver.steps) == 1
 
@@ -157,3 +159,25 @@ def test_with_dilatancy_is_a_validated_copy():
     assert lowered.dilatancy_deg == 5.0 and m.dilatancy_deg == 30.0 and lowered.friction_deg == 30.0
     with pytest.raises(MaterialParameterError):
         m.with_dilatancy(35.0)
+
+
+def test_viscous_continuation_retries_a_failed_stage_with_a_smaller_factor():
+    """A regularised stage that fails is not built upon: beta goes back to the last
+    converged stage times the square root of the factor (1e6 -> 1e3 -> 31.6), a converged
+    stage raises the factor again (31.6^1.5), and the accepted state is the inviscid one,
+    equal to the dilatancy path's (coarse mesh: a unique solution)."""
+    settings = dict(viscous_continuation="always", dilatancy_continuation="never", viscous_growth=1e6,
+                    viscous_schedule=(1.0, 1e6), inviscid_attempt_from=1e3, max_iterations=5)
+    solver = _solver("below-repose", "material.dilatancy_deg=0", "loading.steps=1", **settings)
+    solver.solve(1)
+    stages = [st for st in solver.steps[-1].stages if "beta" in st]
+    betas = [st["beta"] for st in stages]
+    assert [st["converged"] for st in stages[:4]] == [True, False, False, True]
+    assert betas[:4] == pytest.approx([1.0, 1e6, 1e3, 1e6 ** 0.25])
+    assert betas[4] == pytest.approx(betas[3] * (1e6 ** 0.25) ** 1.5)
+    assert betas[-1] is None and stages[-1]["converged"]
+    reference = _solver("below-repose", "material.dilatancy_deg=0", "loading.steps=1",
+                        dilatancy_continuation="always", viscous_continuation="never")
+    reference.solve(1)
+    scale = np.abs(reference.stress_n).max()
+    assert np.abs(solver.stress_n - reference.stress_n).max() < 1e-8 * scale
