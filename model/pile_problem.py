@@ -94,7 +94,10 @@ def supports_for(spec: PileMeshSpec, condition: str, loaded_segment: int | None 
 def newton_from_scene(scene: dict) -> NewtonSettings:
     s = scene["solver"]
     return NewtonSettings(rtol=s["rtol"], atol=s["atol"], max_iterations=s["max_iterations"],
-                          max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"])
+                          max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"],
+                          viscous_continuation=s["viscous_continuation"],
+                          dilatancy_continuation=s["dilatancy_continuation"],
+                          stall_iterations=s["stall_iterations"])
 
 
 def segment_direction(scene: dict) -> tuple[float, float]:

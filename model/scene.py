@@ -27,6 +27,10 @@ solver.rtol / atol         Newton: ||R|| <= atol + rtol ||F_ext||
 solver.max_iterations      Newton iterations per load step
 solver.max_step_cuts       step halvings allowed before the solve stops
 solver.linear_solver       mumps | petsc-lu | gmres-gamg
+solver.*_continuation      viscous_ / dilatancy_continuation: on-failure | always | never, the
+                           Duvaut-Lions and the psi-from-phi-down continuations of a failing step
+solver.stall_iterations    abandon a Newton attempt whose residual has not halved in this many
+                           iterations (psi < phi first attempts, continuation stages; 0: never)
 base.condition             rough (u = 0 on the base) | frictionless (u_y = 0 on the base)
 base.segments              split the base into this many tagged segments (0: one base)
 outputs.fields             write XDMF fields for ParaView
@@ -100,6 +104,7 @@ def _finite(x):
 
 
 # (type, check, requirement text); None check = any value of the type
+CONTINUATION_MODES = ("on-failure", "always", "never")
 SCHEMA: dict[str, dict[str, tuple]] = {
     "geometry": {
         "slope_deg": (float, lambda x: 0 < x < 90, "an angle in (0, 90) degrees"),
@@ -131,6 +136,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "max_iterations": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
         "max_step_cuts": (int, lambda x: 0 <= x <= 30, "an integer in [0, 30]"),
         "linear_solver": (str, lambda x: x in ("mumps", "petsc-lu", "gmres-gamg"), "mumps, petsc-lu or gmres-gamg"),
+        "viscous_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
+        "dilatancy_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
+        "stall_iterations": (int, lambda x: 0 <= x <= 1000, "an integer in [0, 1000]"),
     },
     "base": {
         "condition": (str, lambda x: x in ("rough", "frictionless"), "rough or frictionless"),
@@ -187,7 +195,8 @@ DEFAULTS = {
     "material": {"E": 1000.0, "nu": 0.3, "cohesion": 0.0, "friction_deg": 30.0, "dilatancy_deg": 30.0},
     "loading": {"steps": 5, "unit_weight": 1.0},
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
-               "linear_solver": "mumps"},
+               "linear_solver": "mumps", "viscous_continuation": "on-failure",
+               "dilatancy_continuation": "on-failure", "stall_iterations": 10},
     "base": {"condition": "rough", "segments": 0},
     "outputs": {"fields": True, "stress_qp": True, "wedge": True},
 }

@@ -100,6 +100,9 @@ CASES = [
     ("base-condition", "below-repose", ["base.condition=sticky"], ("base.condition", "rough or frictionless")),
     ("degree-3", "below-repose", ["solver.degree=3"], ("solver.degree", "1 or 2")),
     ("linear-solver", "below-repose", ["solver.linear_solver=cholmod"], ("solver.linear_solver",)),
+    ("continuation-mode", "below-repose", ["solver.viscous_continuation=sometimes"],
+     ("solver.viscous_continuation", "on-failure, always or never")),
+    ("stall-negative", "below-repose", ["solver.stall_iterations=-1"], ("solver.stall_iterations",)),
     ("missing-scene-file", "{tmp}/nope.toml", [], ("nope.toml", "not found")),
     ("unknown-scene-name", "no-such-scene", [], ("unknown scene", "no-such-scene", "at-repose")),
     ("malformed-toml", "{tmp}/malformed.toml", [], ("malformed.toml", "malformed TOML")),
@@ -379,3 +382,19 @@ def test_rerun_into_a_previous_run_folder_replaces_it(tmp_path):
     assert (out / "summary.json").read_text() != "{}"
     assert not (out / "stale.txt").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no hidden .out.tmp-* / .out.old-*
+
+
+def test_solver_continuation_keys_reach_the_newton_settings():
+    """solver.viscous_continuation, dilatancy_continuation and stall_iterations from a
+    scene end up in the solver's NewtonSettings; the scene defaults are the solver's."""
+    from model.pile_problem import problem_from_scene
+    from model.solver import NewtonSettings
+
+    default = problem_from_scene(load_scene("below-repose")).newton
+    for key in ("viscous_continuation", "dilatancy_continuation", "stall_iterations"):
+        assert getattr(default, key) == getattr(NewtonSettings(), key)
+    chosen = problem_from_scene(load_scene("below-repose", [
+        "solver.viscous_continuation=never", "solver.dilatancy_continuation=always",
+        "solver.stall_iterations=25"])).newton
+    assert (chosen.viscous_continuation, chosen.dilatancy_continuation, chosen.stall_iterations) == \
+        ("never", "always", 25)
