@@ -883,7 +883,7 @@ class ElastoplasticSolver:
                 if path == "dilatancy":
                     psi_start = (self.material.friction_deg if self.settings.dilatancy_start is None
                                  else self.settings.dilatancy_start)
-                    self.log(f"  {label} {aim:.6f}: Newton: {reason}; dilatancy continuation from psi = {psi_start:g}")
+                    self.log(f"  {label} {aim:.6f}: failed ({reason}); dilatancy continuation from psi = {psi_start:g}")
                     ok, more, norms, reason, stages = self._dilatancy_continuation(aim)
                 else:
                     if not direct:
