@@ -164,15 +164,25 @@ class TimedMaterial:
         the same counters."""
         return TimedMaterial(self._material.with_dilatancy(dilatancy_deg), owner=self._owner)
 
-    def return_map(self, stress_trial):
+    def return_map(self, stress_trial, tangent: bool = True):
         owner = self._owner
         if owner.record is not None:
             owner.record.append(np.array(stress_trial, copy=True))
         t0 = time.perf_counter()
-        result = self._material.return_map(stress_trial)
+        result = self._material.return_map(stress_trial, tangent=tangent)
         owner.seconds += time.perf_counter() - t0
         owner.calls += 1
         owner.points += len(stress_trial)
+        if result._tangent_now is not None:   # a tangent computed later is return-map time too
+            pending = result._tangent_now
+
+            def timed_tangent():
+                t1 = time.perf_counter()
+                try:
+                    return pending()
+                finally:
+                    owner.seconds += time.perf_counter() - t1
+            result._tangent_now = timed_tangent
         return result
 
 

@@ -123,7 +123,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -225,16 +226,26 @@ class ReturnResult:
         RIGHT_EDGE (s2 = s3), APEX.
     plastic_strain_increment : (N, 4) tensor components,
         C^-1 (stress_trial - stress).
+
+    ``tangent`` is None when the return was asked without it; ``compute_tangent()``
+    then computes (once) and returns it.
     """
 
     stress: np.ndarray
-    tangent: np.ndarray
+    tangent: np.ndarray | None
     return_type: np.ndarray
     plastic_strain_increment: np.ndarray
+    _tangent_now: Callable[[], np.ndarray] | None = field(default=None, repr=False, compare=False)
 
     @property
     def plastic(self) -> np.ndarray:
         return self.return_type != ELASTIC
+
+    def compute_tangent(self) -> np.ndarray:
+        if self.tangent is None:
+            self.tangent = self._tangent_now()
+            self._tangent_now = None
+        return self.tangent
 
 
 def _check_real(name: str, value) -> float:
@@ -372,8 +383,12 @@ class MohrCoulomb:
         return P, q, mult
 
     # ----------------------------------------------------------- return map
-    def return_map(self, stress_trial) -> ReturnResult:
-        """Backward-Euler return of the trial stresses ``(N, 4)``."""
+    def return_map(self, stress_trial, tangent: bool = True) -> ReturnResult:
+        """Backward-Euler return of the trial stresses ``(N, 4)``.
+
+        ``tangent=False``: the stress, return type and plastic strain increment only; the
+        tangent is then computed on demand by ``ReturnResult.compute_tangent()`` (a Newton
+        line search evaluates the stress several times per Jacobian)."""
         trial = _as_points(stress_trial, "stress_trial")
         npts = trial.shape[0]
         C = self.elastic_stiffness()
@@ -416,21 +431,48 @@ class MohrCoulomb:
             ss[m] = s_t[m]
         ss[rt == APEX] = self.apex_pressure
 
-        # principal-space derivative in the sorted frame, then original frame
-        P_stack = np.stack([P[t] for t in range(5)])  # indexed by return type
-        dS_sorted = P_stack[rt]
+        # the returned stress with the trial eigenvectors (in the original principal order)
         s_orig = np.take_along_axis(ss, inv, axis=1)
-        ar = np.arange(npts)[:, None, None]
-        dS = dS_sorted[ar, inv[:, :, None], inv[:, None, :]]
-
-        # reconstruct the stress with the trial eigenvectors
         mean = 0.5 * (s_orig[:, 0] + s_orig[:, 1])
         half = 0.5 * (s_orig[:, 0] - s_orig[:, 1])
         stress = np.stack(
             [mean + half * cos2, mean - half * cos2, s_orig[:, 2], half * sin2], axis=1
         )
+        el = rt == ELASTIC
+        stress[el] = trial[el]
+        ap = rt == APEX
+        stress[ap] = 0.0
+        stress[ap, :3] = self.apex_pressure
 
-        # tangent of the isotropic function (vector form)
+        dep = (trial - stress) @ S.T
+        dep[el] = 0.0
+
+        def tangent_now() -> np.ndarray:
+            """D = d sigma / d eps: C at elastic points, 0 at the apex, and the tangent of
+            the isotropic function at plane and edge returns (computed only there)."""
+            D = np.empty((npts, 4, 4))
+            D[el] = C
+            D[ap] = 0.0
+            on = np.flatnonzero(~(el | ap))
+            if on.size:
+                D[on] = self._isotropic_tangent(rt[on], inv[on], s_orig[on], cos2[on], sin2[on],
+                                                R[on], scale[on], C)
+            return D
+
+        return ReturnResult(stress=stress, tangent=tangent_now() if tangent else None, return_type=rt,
+                            plastic_strain_increment=dep, _tangent_now=None if tangent else tangent_now)
+
+    def _isotropic_tangent(self, rt, inv, s_orig, cos2, sin2, R, scale, C) -> np.ndarray:
+        """Tangent (n, 4, 4) of the isotropic stress function at returned points: the
+        principal-space derivative dS (sorted frame, by return type, mapped to the
+        original principal order) pushed to the 4-vector with the trial eigenvectors, plus
+        the spin term (s1' - s2') / (x1' - x2') for the in-plane rotation; times C."""
+        npts = rt.shape[0]
+        P, _, _ = self._principal_operators()
+        P_stack = np.stack([P[t] for t in range(5)])  # indexed by return type
+        dS_sorted = P_stack[rt]
+        ar = np.arange(npts)[:, None, None]
+        dS = dS_sorted[ar, inv[:, :, None], inv[:, None, :]]
         cc = 0.5 * (1.0 + cos2)
         sn = 0.5 * (1.0 - cos2)
         cs = 0.5 * sin2
@@ -443,7 +485,7 @@ class MohrCoulomb:
                 np.stack([zero, zero, one, zero], axis=1),
             ],
             axis=1,
-        )  # (N, 3, 4): E_1', E_2', E_z
+        )  # (n, 3, 4): E_1', E_2', E_z
         U = np.stack([-sin2, sin2, zero, cos2], axis=1)
         gap = 2.0 * R  # x_1' - x_2' computed without cancellation
         separated = gap > COINCIDENCE_TOL * scale
@@ -451,16 +493,4 @@ class MohrCoulomb:
         r = np.where(separated, (s_orig[:, 0] - s_orig[:, 1]) / np.where(separated, gap, 1.0), r_limit)
         J = np.transpose(Evec, (0, 2, 1)) @ (dS @ (Evec * _W))  # sum_ab dS_ab E_a (W E_b)^T
         J += 0.5 * r[:, None, None] * U[:, :, None] * (U * _W)[:, None, :]
-        D = J @ C
-
-        el = rt == ELASTIC
-        stress[el] = trial[el]
-        D[el] = C
-        ap = rt == APEX
-        stress[ap] = 0.0
-        stress[ap, :3] = self.apex_pressure
-        D[ap] = 0.0
-
-        dep = (trial - stress) @ S.T
-        dep[el] = 0.0
-        return ReturnResult(stress=stress, tangent=D, return_type=rt, plastic_strain_increment=dep)
+        return J @ C

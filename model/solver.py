@@ -151,6 +151,7 @@ class Counters:
     """What the solver actually computed: the evidence that an effect switched off
     removes its work (tests read these, never timings)."""
     return_map_points: int = 0      # quadrature points sent through the Mohr-Coulomb return map
+    tangent_points: int = 0         # ... of which the consistent tangent was also computed
     residual_assemblies: int = 0
     jacobian_assemblies: int = 0
     linear_solves: int = 0
@@ -417,8 +418,12 @@ class ElastoplasticSolver:
         values = fc.eval_expression(self.strain_expression, self.cells)
         return values.reshape(len(self.cells), self.n_points, 4)
 
-    def constitutive_update(self):
-        """Trial stress from the current displacement, return map, scatter to quadrature."""
+    def constitutive_update(self, tangent: bool = True):
+        """Trial stress from the current displacement, return map, scatter to quadrature.
+
+        ``tangent=False`` (line-search trials): the stress only; the tangent is completed
+        by ``_complete_tangent`` when a Jacobian is assembled or the state committed, so a
+        rejected trial never pays for it."""
         t0 = time.perf_counter()
         strain = self._current_strain()
         trial = self.stress_n + (strain - self.strain_n) @ self.stiffness.T
@@ -431,22 +436,45 @@ class ElastoplasticSolver:
             self._result = None
         else:
             self.counters.return_map_points += trial.shape[0] * trial.shape[1]
-            result = self.material.return_map(trial.reshape(-1, 4))
+            result = self.material.return_map(trial.reshape(-1, 4), tangent=tangent)
             stress = result.stress.reshape(shape)
-            tangent = result.tangent.reshape(shape + (4,))
             self._result = result
-            if self._apex_jacobian:
-                apex = (result.return_type == APEX).reshape(shape[:2])
-                if apex.any():  # search direction only: the stress (residual) is untouched
-                    tangent = np.array(tangent)
-                    tangent[apex] = self._apex_jacobian * self.stiffness
+            # (apex Jacobian stiffness and Duvaut-Lions ratio as they are now, for the tangent)
+            self._tangent_recipe = (shape, self._apex_jacobian, self.viscous_ratio)
             if self.viscous_ratio is not None:
                 # Duvaut-Lions: sigma = (sigma_trial + beta sigma_inviscid) / (1 + beta)
                 beta = self.viscous_ratio
                 stress = (trial + beta * stress) / (1.0 + beta)
-                tangent = (self.stiffness + beta * tangent) / (1.0 + beta)
+            self._strain, self._stress, self._tangent = strain, stress, None
+            fc.set_quadrature_values(self.stress_function, self.cell_dofs_stress, stress)
+            self.timings.constitutive_update += time.perf_counter() - t0
+            if tangent:
+                self._complete_tangent()
+            return
         self._strain, self._stress, self._tangent = strain, stress, tangent
         self._scatter(stress, tangent)
+        self.timings.constitutive_update += time.perf_counter() - t0
+
+    def _complete_tangent(self):
+        """The tangent of the current state, if the last update left it out: the return
+        map's consistent tangent, with ``apex_jacobian_stiffness * C`` at apex points
+        during the continuations (search direction only: the stress, hence the residual,
+        is untouched) and the Duvaut-Lions blend (C + beta D) / (1 + beta)."""
+        if self._tangent is not None:
+            return
+        t0 = time.perf_counter()
+        shape, apex_stiffness, beta = self._tangent_recipe
+        tangent = self._result.compute_tangent().reshape(shape + (4,))
+        self.counters.tangent_points += shape[0] * shape[1]
+        if apex_stiffness:
+            apex = (self._result.return_type == APEX).reshape(shape[:2])
+            if apex.any():
+                tangent = np.array(tangent)
+                tangent[apex] = apex_stiffness * self.stiffness
+        if beta is not None:
+            tangent = (self.stiffness + beta * tangent) / (1.0 + beta)
+        self._tangent = tangent
+        fc.set_quadrature_values(self.tangent_function, self.cell_dofs_tangent, tangent.reshape(shape[:2] + (16,)))
         self.timings.constitutive_update += time.perf_counter() - t0
 
     def _update_partly_placed(self, trial, strain):
@@ -468,6 +496,7 @@ class ElastoplasticSolver:
             stress[placed], tangent[placed] = flat[placed], self.stiffness
             return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), None
         self.counters.return_map_points += int(placed.sum())
+        self.counters.tangent_points += int(placed.sum())
         result = self.material.return_map(flat[placed])
         stress[placed], tangent[placed] = result.stress, result.tangent
         return_type = np.full(flat.shape[0], ELASTIC, dtype=result.return_type.dtype)
@@ -521,6 +550,7 @@ class ElastoplasticSolver:
         return self.b.norm()
 
     def _assemble_jacobian(self):
+        self._complete_tangent()
         t0 = time.perf_counter()
         fc.assemble_matrix_into(self.A, self.form_jacobian, self.bcs)
         self.counters.jacobian_assemblies += 1
@@ -591,7 +621,7 @@ class ElastoplasticSolver:
             self.u.vector.axpy(alpha - taken, self.du)
             fc.update_ghosts(self.u)
             taken = alpha
-            self.constitutive_update()
+            self.constitutive_update(tangent=False)
             norm = self._assemble_residual()
             if math.isfinite(norm) and norm <= (1 - 1e-4 * alpha) * norm_before:
                 break
@@ -737,6 +767,7 @@ class ElastoplasticSolver:
         return ok, total, norms, reason, stages
 
     def _commit(self):
+        self._complete_tangent()
         if self._result is not None:
             dp = self._result.plastic_strain_increment.reshape(self.stress_n.shape)
             self.plastic_strain += dp

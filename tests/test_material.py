@@ -459,3 +459,21 @@ def test_good_parameters_accepted_and_frozen():
     MohrCoulomb(E, -0.99, 0.0, 89.9, 89.9)
     with pytest.raises(Exception):
         m.E = 5.0
+
+
+def test_return_without_tangent_then_tangent_on_demand_is_the_same_return():
+    """return_map(tangent=False) gives the same stress, type and plastic strain, no
+    tangent, and compute_tangent() then gives exactly the eager tangent (every return type,
+    cohesive and not, associated and not)."""
+    rng = np.random.default_rng(7)
+    trial = rng.normal(size=(3000, 4)) * np.array([1.0, 1.0, 1.0, 0.5]) - np.array([2.0, 2.0, 2.0, 0.0])
+    trial[:5] = [[1.0, 1.0, 1.0, 0.0]] * 5          # beyond the apex (c = 0)
+    for c, psi in ((0.0, 30.0), (0.05, 0.0), (0.0, 10.0)):
+        m = MohrCoulomb(1000.0, 0.3, c, 30.0, psi)
+        eager, lazy = m.return_map(trial), m.return_map(trial, tangent=False)
+        assert lazy.tangent is None
+        assert set(np.unique(eager.return_type)) >= {ELASTIC, MAIN_PLANE, APEX}
+        for name in ("stress", "return_type", "plastic_strain_increment"):
+            assert np.array_equal(getattr(eager, name), getattr(lazy, name))
+        assert np.array_equal(lazy.compute_tangent(), eager.tangent)
+        assert lazy.compute_tangent() is lazy.tangent

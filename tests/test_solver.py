@@ -84,6 +84,15 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
     jw = solver.A.createVecLeft()
     solver.A.mult(direction, jw)
     plastic = int(np.sum(solver._result.return_type != 0))
+    # a stress-only update (line-search trial) completes the same tangent when a Jacobian is needed
+    before = solver.counters.tangent_points
+    solver.constitutive_update(tangent=False)
+    assert solver.counters.tangent_points == before
+    solver._assemble_jacobian()
+    assert solver.counters.tangent_points > before
+    jw_lazy = solver.A.createVecLeft()
+    solver.A.mult(direction, jw_lazy)
+    assert (jw_lazy - jw).norm() == 0.0
     h = 1e-8
     residuals = []
     for sign in (1.0, -1.0):
