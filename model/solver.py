@@ -615,7 +615,8 @@ class ElastoplasticSolver:
         until ||R|| <= (1 - 1e-4 alpha) ||R_before||. Full Newton steps on the non-smooth
         Mohr-Coulomb surface can cycle between elastic and plastic states; a step that
         does not reduce the residual is shortened. Near the solution alpha = 1 is always
-        accepted, so quadratic convergence is kept."""
+        accepted, so quadratic convergence is kept. Trials evaluate stresses only; the
+        tangent is computed for the accepted one, when the next Jacobian needs it."""
         alpha, taken = 1.0, 0.0
         for _ in range(self.settings.line_search_max + 1):
             self.u.vector.axpy(alpha - taken, self.du)
