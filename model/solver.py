@@ -108,8 +108,8 @@ class NewtonSettings:
     # not halved over this many iterations is abandoned: with non-associated flow Newton
     # can cycle for ever between a few points on the elastic-plastic boundary
     stall_iterations: int = 10         # 0: never abandon early
-    # dilatancy continuation (psi < phi only): "on-failure" (before the viscous one), "always"
-    # (instead of a first plain Newton attempt) or "never".
+    # dilatancy continuation (psi < phi only): "on-failure" (after the viscous one), "always"
+    # (instead of a first plain Newton attempt, before any viscous one) or "never".
     # The step is solved for psi = dilatancy_start (None: phi, associated), then psi is
     # lowered to the target in steps of at most dilatancy_step degrees (halved on failure,
     # down to dilatancy_min_step); each converged psi is the initial guess of the next
@@ -121,6 +121,15 @@ class NewtonSettings:
     # returned to the apex during the dilatancy continuation (their exact tangent is 0, which makes the
     # tangent of a cell with all its points there singular)
     apex_jacobian_stiffness: float = 1e-3
+
+    def __post_init__(self):
+        # (a factor <= 1 would repeat the same beta for ever)
+        if not (self.viscous_growth > 1.0 and self.viscous_min_growth > 1.0):
+            raise ValueError(f"viscous_growth ({self.viscous_growth}) and viscous_min_growth "
+                             f"({self.viscous_min_growth}) must be > 1")
+        if not (len(self.viscous_schedule) >= 1 and 0 < self.viscous_schedule[0] <= self.viscous_schedule[-1]):
+            raise ValueError(f"viscous_schedule must run from a first beta > 0 to a last one >= it, "
+                             f"got {self.viscous_schedule!r}")
 
 
 @dataclasses.dataclass
@@ -151,7 +160,8 @@ class Counters:
     """What the solver actually computed: the evidence that an effect switched off
     removes its work (tests read these, never timings)."""
     return_map_points: int = 0      # quadrature points sent through the Mohr-Coulomb return map
-    tangent_points: int = 0         # ... of which the consistent tangent was also computed
+    tangent_points: int = 0         # points of return-map results whose tangent was completed
+                                    # (line-search trials that were rejected never are)
     residual_assemblies: int = 0
     jacobian_assemblies: int = 0
     linear_solves: int = 0
@@ -278,6 +288,7 @@ class ElastoplasticSolver:
         # material present at each point (all of it, unless the body is built in layers)
         self.placed = np.full(shape[:2], not self.construction)
         self._result = None
+        self._strain, self._stress, self._tangent = self.strain_n, self.stress_n, self.tangent_n
         self._scatter(self.stress_n, self.tangent_n)
 
         dx = fc.measure_dx(domain, self.quadrature_degree)
@@ -550,7 +561,7 @@ class ElastoplasticSolver:
         return self.b.norm()
 
     def _assemble_jacobian(self):
-        self._complete_tangent()
+        self._complete_tangent()   # (a no-op when _newton has completed it)
         t0 = time.perf_counter()
         fc.assemble_matrix_into(self.A, self.form_jacobian, self.bcs)
         self.counters.jacobian_assemblies += 1
@@ -600,6 +611,7 @@ class ElastoplasticSolver:
                 return False, iteration, norms, "residual diverging"
             if stall and iteration >= stall and norm > 0.5 * norms[-1 - stall]:
                 return False, iteration, norms, f"stalled (residual not halved in {stall} iterations)"
+            self._complete_tangent()   # (constitutive work, outside the assembly's timing)
             self._assemble_jacobian()
             if not self._solve_linear():
                 return False, iteration, norms, "linear solve failed (singular or ill-conditioned tangent)"
@@ -608,8 +620,8 @@ class ElastoplasticSolver:
         return False, s.max_iterations, norms, f"no convergence in {s.max_iterations} iterations"
 
     def _line_search(self, norm_before):
-        """Apply u += alpha du and return the new residual norm (residual assembled, stress
-        and tangent scattered for the accepted step).
+        """Apply u += alpha du and return the new residual norm (residual assembled and
+        stress scattered for the accepted step; its tangent follows when needed).
 
         Backtracking on ||R||: alpha = 1, 1/2, ... (at most ``line_search_max`` halvings)
         until ||R|| <= (1 - 1e-4 alpha) ||R_before||. Full Newton steps on the non-smooth
@@ -674,6 +686,7 @@ class ElastoplasticSolver:
         beta, growth = float(schedule[0]), float(s.viscous_growth)
         beta_max = float(schedule[-1])
         beta_done, u_done = None, None
+        tried_from = None   # (beta of the stage the last short inviscid attempt started from, its reason)
         # (no stall test in the regularised stages: one that converges slowly is still the
         # path; on the default below-repose mesh, psi = 0, beta = 1e5 needed 25 iterations)
         while True:
@@ -689,6 +702,7 @@ class ElastoplasticSolver:
                                                  stall=s.stall_iterations)
                     if ok:
                         return ok, total, norms, reason, stages
+                    tried_from = (beta_done, reason)
                     self.u.x.array[:] = u_done  # back to the regularised solution, raise beta
                 if beta >= beta_max:
                     break
@@ -701,10 +715,15 @@ class ElastoplasticSolver:
                 if growth < s.viscous_min_growth:
                     break
             beta = min(beta_max, (beta_done if beta_done is not None else beta) * growth)
-        # last resort: the inviscid problem from the last converged stage, all iterations
+        # last resort: the inviscid problem from the last converged stage, all iterations;
+        # not when the short attempt from that same state already ended for a reason other
+        # than its iteration cap (it would repeat step for step)
         self.u.x.array[:] = u_done
-        ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations,
-                                     stall=s.stall_iterations)
+        if tried_from is not None and tried_from[0] == beta_done and not tried_from[1].startswith("no convergence"):
+            ok, reason = False, tried_from[1]
+        else:
+            ok, _, norms, reason = stage(None, restart=False, rtol=None, max_iterations=s.max_iterations,
+                                         stall=s.stall_iterations)
         if not ok:
             reason = (f"viscous continuation stopped at beta = {beta_done:g} (largest converged; "
                       f"inviscid problem from there: {reason})")
@@ -919,7 +938,7 @@ class ElastoplasticSolver:
                     ok, more, norms, reason, stages = self._dilatancy_continuation(aim)
                 else:
                     if not direct:
-                        self.log(f"  {label} {aim:.6f}: Newton failed ({reason}); viscoplastic continuation")
+                        self.log(f"  {label} {aim:.6f}: failed ({reason}); viscoplastic continuation")
                     ok, more, norms, reason, stages = self._continuation(aim)
                 attempts.append(reason)
                 if not ok:

@@ -181,3 +181,20 @@ def test_viscous_continuation_retries_a_failed_stage_with_a_smaller_factor():
     reference.solve(1)
     scale = np.abs(reference.stress_n).max()
     assert np.abs(solver.stress_n - reference.stress_n).max() < 1e-8 * scale
+
+
+@pytest.mark.parametrize("key, value", [("viscous_growth", 1.0), ("viscous_min_growth", 0.9),
+                                        ("viscous_schedule", (10.0, 1.0))])
+def test_viscous_continuation_settings_that_would_never_end_are_refused(key, value):
+    """A growth factor <= 1 would repeat the same beta for ever: refused when set."""
+    from model.solver import NewtonSettings
+    with pytest.raises(ValueError, match=key):
+        NewtonSettings(**{key: value})
+
+
+def test_a_fresh_solver_can_assemble_its_jacobian():
+    """The current state of a new solver is its converged (unloaded) one: a Jacobian can be
+    assembled before any constitutive update (the elastic stiffness)."""
+    solver = _solver("below-repose")
+    solver._assemble_jacobian()
+    assert solver.A.norm() > 0
