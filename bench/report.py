@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .common import read_json
+from .targets import projected_failing_solve
 
 
 def _f(v, fmt="{:.3g}"):
@@ -80,9 +81,8 @@ def summary_text(quick_mode=None) -> str:
                        f"{100 * asm:.0f} %; first yield at load factor {_f(fy.get('first_yield_load_factor'))} "
                        f"(c = {fy.get('cohesion')}): {fy.get('predicted_elastic_steps')} of {fy.get('steps')} "
                        f"steps elastic by the elastic solution, {d['measured']['elastic_steps']} measured"
-                       + ("" if d.get("projected_failing_solve_in_elastic_solves") is None else
-                          f"; stopped at the first step cut, whole failing solve ~ "
-                          f"{d['projected_failing_solve_in_elastic_solves']:.0f} elastic solves"))
+                       + ("" if projected_failing_solve(d) is None else
+                          f"; failed, whole failing solve ~ {projected_failing_solve(d):.0f} elastic solves"))
         rep = tg.get("step_cut_replica")
         if rep and "ratio_min" in rep:
             out.append(f"step cut replica ({rep['cells']} cells): halved attempt / first attempt residuals in "

@@ -24,8 +24,9 @@ the homogeneous-problem Newton rounds (up to ``max_step_cuts`` more rounds of
 homogeneous of degree 1 in the load, so from the unloaded state a halved increment is the
 same problem scaled by 1/2 and every one of the ``max_step_cuts`` cuts would replay that
 attempt exactly (``step_cut_replica`` checks this on a ~1.5k-cell mesh with plain Newton and
-one cut: the residual histories differ by the factor 1/2 throughout). The full failing
-solve therefore costs ``max_step_cuts + 1`` times the measured attempt. The same
+one cut: the residual histories differ by the factor 1/2 throughout), which is why the
+solver itself stops a failing c = 0 first step without cuts: the measured attempt is then
+the whole failing solve (``projected_failing_solve``). The same
 targets are measured for psi = phi = 30 at repose and for psi = 0 below repose.
 
 "Median Newton iterations per plastic load step" is met trivially by every converged
@@ -52,6 +53,19 @@ COHESION = 0.02
 REPLICA_CELLS = 1500
 LIMITS = {"cost_in_elastic_solves": 8.0, "median_iterations_per_plastic_step": 5.0,
           "constitutive_share": 0.15, "elastic_steps": 0}
+
+
+def projected_failing_solve(case: dict) -> float | None:
+    """Elastic solves that a failed solve costs in all, from its measured first attempt.
+
+    With c = 0 and gravity alone the solver stops after that attempt: a step cut from the
+    unloaded state would replay it scaled by 1/2 (``step_cut_replica``), so the attempt is
+    the whole solve. With c > 0 each of the ``max_step_cuts`` cuts is one more attempt of
+    about the same cost (an estimate). None for a solve that did not fail."""
+    if not case.get("stopped_at_first_cut"):
+        return None
+    cuts = 0 if case["first_yield"]["cohesion"] == 0 else case["max_step_cuts"]
+    return (cuts + 1) * case["measured"]["cost_in_elastic_solves"]
 
 
 def _evaluate(r: dict) -> dict:
@@ -222,11 +236,9 @@ def targets(target_cells=None, replica=True, cases=None) -> dict:
             first)
         stopped = r["plastic"]["stopped_at_first_cut"]
         ev["stopped_at_first_cut"] = stopped
-        # every cut replays the attempt (homogeneity): the whole failing solve would cost
-        ev["projected_failing_solve_in_elastic_solves"] = (
-            (settings.max_step_cuts + 1) * ev["measured"]["cost_in_elastic_solves"] if stopped else None)
         ev["first_yield"] = first_yield(pr, pr.problem.steps)
         ev.update({"scene": scene, "overrides": ov, "scale": scale, "max_step_cuts": settings.max_step_cuts})
+        ev["projected_failing_solve_in_elastic_solves"] = projected_failing_solve(ev)
         if q or r["plastic"]["converged"]:
             run_p = timed_solve(pr, settings=settings, profile=str(prof), stop_at_first_cut=stop)
             ev.update({"profile_file": prof.name, "profile_top_tottime": _profile_top(prof),
