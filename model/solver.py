@@ -421,9 +421,14 @@ class ElastoplasticSolver:
         return ksp
 
     # --------------------------------------------------------- constitutive side
-    def _scatter(self, stress, tangent):
-        fc.set_quadrature_values(self.stress_function, self.cell_dofs_stress, stress)
-        fc.set_quadrature_values(self.tangent_function, self.cell_dofs_tangent, tangent.reshape(stress.shape[:2] + (16,)))
+    def _scatter(self, stress=None, tangent=None):
+        """Stress (cells, points, 4) and/or tangent (cells, points, 4, 4) into the quadrature
+        functions the forms read."""
+        if stress is not None:
+            fc.set_quadrature_values(self.stress_function, self.cell_dofs_stress, stress)
+        if tangent is not None:
+            fc.set_quadrature_values(self.tangent_function, self.cell_dofs_tangent,
+                                     tangent.reshape(tangent.shape[:2] + (16,)))
 
     def _current_strain(self):
         values = fc.eval_expression(self.strain_expression, self.cells)
@@ -457,7 +462,7 @@ class ElastoplasticSolver:
                 beta = self.viscous_ratio
                 stress = (trial + beta * stress) / (1.0 + beta)
             self._strain, self._stress, self._tangent = strain, stress, None
-            fc.set_quadrature_values(self.stress_function, self.cell_dofs_stress, stress)
+            self._scatter(stress=stress)
             self.timings.constitutive_update += time.perf_counter() - t0
             if tangent:
                 self._complete_tangent()
@@ -485,7 +490,7 @@ class ElastoplasticSolver:
         if beta is not None:
             tangent = (self.stiffness + beta * tangent) / (1.0 + beta)
         self._tangent = tangent
-        fc.set_quadrature_values(self.tangent_function, self.cell_dofs_tangent, tangent.reshape(shape[:2] + (16,)))
+        self._scatter(tangent=tangent)
         self.timings.constitutive_update += time.perf_counter() - t0
 
     def _update_partly_placed(self, trial, strain):
