@@ -1,0 +1,260 @@
+r"""Eigenvalues of the traction-free elastic wedge (Williams 1952).
+
+Pure numpy/scipy; no dolfinx.
+
+The problem
+-----------
+A plane (strain or stress: the result does not depend on the elastic constants)
+isotropic elastic wedge of FULL opening angle ``2 alpha`` with both flanks free of
+traction, polar coordinates ``(rho, vartheta)`` about the apex, ``vartheta`` measured
+from the bisector, flanks at ``vartheta = +-alpha``.  Homogeneous stress fields of the
+separated form
+
+.. math::  \sigma_{ij} = \rho^{\lambda - 1}\, g_{ij}(\vartheta)
+
+come from the Airy function :math:`\Phi = \rho^{\lambda + 1} F(\vartheta)` with
+
+.. math::  F = A\cos(\lambda+1)\vartheta + B\cos(\lambda-1)\vartheta
+               + C\sin(\lambda+1)\vartheta + D\sin(\lambda-1)\vartheta ,
+
+:math:`\sigma_{\vartheta\vartheta} = \lambda(\lambda+1)\rho^{\lambda-1}F`,
+:math:`\sigma_{\rho\vartheta} = -\lambda\rho^{\lambda-1}F'`,
+:math:`\sigma_{\rho\rho} = \rho^{\lambda-1}[(\lambda+1)F + F'']`.  Free flanks,
+``F(+-alpha) = F'(+-alpha) = 0``, split into the symmetric (mode I: ``A, B``; the
+stresses are even in ``vartheta``) and the antisymmetric (mode II: ``C, D``) problem,
+with the characteristic equations (Williams 1952)
+
+.. math::  \text{symmetric:}\quad \sin 2\lambda\alpha + \lambda \sin 2\alpha = 0, \qquad
+           \text{antisymmetric:}\quad \sin 2\lambda\alpha - \lambda \sin 2\alpha = 0 .
+
+Roots are real or complex-conjugate pairs; a complex ``lambda`` means stresses
+``rho^(Re lambda - 1)`` times an oscillation ``cos(Im lambda ln rho + const)``.
+Reported: the roots with ``Re lambda > 0`` (finite strain energy near the apex) and
+``Im lambda >= 0`` (one per conjugate pair), sorted by real part.  ``lambda = 0`` solves
+both equations trivially (no field) and is never reported.  ``lambda = 1`` solves the
+antisymmetric equation for every ``alpha`` only because the basis function
+``sin(lambda - 1) vartheta`` vanishes there; with the proper basis ``{sin 2 vartheta,
+vartheta}`` the antisymmetric ``lambda = 1`` field exists only when
+``sin 2alpha - 2 alpha cos 2alpha = 0`` (it is a rigid rotation, zero stress, otherwise),
+and it is reported only then.
+
+Scaling: a field ``rho^(lambda - 1)`` grows or decays toward the apex more slowly than
+the degree-1 gravity solution (``sigma ~ rho``) exactly when ``Re lambda - 1 < 1``.
+
+The sandpile apex
+-----------------
+A symmetric pile of slope ``theta`` (flanks at ``theta`` below the horizontal on either
+side of the vertical axis) has an apex of full opening ``2 alpha = 180 deg - 2 theta``
+(each flank is ``90 deg - theta`` from the downward vertical, the bisector), see
+:func:`pile_apex_opening_deg`.  The symmetric pile under gravity excites the symmetric
+modes.  The traction-free problem assumes the wedge is elastic out to its flanks;
+:func:`core_opening_deg` gives the opening of an elastic core bounded by plastic surface
+sectors of a given angular width, for the variant in which the plastic sectors impose
+fixed tractions on the core (a perturbation of the core is then traction-free on the
+elastic-plastic boundary).  Which of the two describes a given FE pile is a question for
+the measurement, not for this module.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "SYMMETRIC",
+    "ANTISYMMETRIC",
+    "MODES",
+    "WedgeInputError",
+    "characteristic",
+    "characteristic_derivative",
+    "boundary_matrix",
+    "count_roots",
+    "eigenvalues",
+    "leading_eigenvalue",
+    "pile_apex_opening_deg",
+    "core_opening_deg",
+    "pile_eigenvalues",
+    "threshold_slope_deg",
+]
+
+SYMMETRIC = "symmetric"
+ANTISYMMETRIC = "antisymmetric"
+MODES = (SYMMETRIC, ANTISYMMETRIC)
+
+#: left edge of the search rectangle: for openings up to 360 deg every root with
+#: Re lambda > 0 has Re lambda >= 1/2 (the crack), so nothing lies in (0, RE_MIN)
+RE_MIN = 0.05
+
+
+class WedgeInputError(ValueError):
+    """An opening angle, slope or mode outside the problem's domain."""
+
+
+def _half_angle(opening_deg) -> float:
+    try:
+        opening = float(opening_deg)
+    except (TypeError, ValueError):
+        raise WedgeInputError(f"opening angle must be a number of degrees, not {opening_deg!r}") from None
+    if not (0.0 < opening <= 360.0):
+        raise WedgeInputError(f"wedge opening must be in (0, 360] degrees, got {opening!r}")
+    return math.radians(opening) / 2.0
+
+
+def _sign(mode) -> float:
+    if mode == SYMMETRIC:
+        return 1.0
+    if mode == ANTISYMMETRIC:
+        return -1.0
+    raise WedgeInputError(f"mode must be one of {MODES}, not {mode!r}")
+
+
+def characteristic(lam, opening_deg, mode=SYMMETRIC):
+    """Williams' characteristic function ``sin(2 lam alpha) +- lam sin(2 alpha)``
+    (``+`` symmetric, ``-`` antisymmetric), for real or complex ``lam`` (array-like)."""
+    a, sg = _half_angle(opening_deg), _sign(mode)
+    lam = np.asarray(lam, dtype=complex)
+    return np.sin(2.0 * lam * a) + sg * lam * math.sin(2.0 * a)
+
+
+def characteristic_derivative(lam, opening_deg, mode=SYMMETRIC):
+    """d/d lam of :func:`characteristic`: ``2 alpha cos(2 lam alpha) +- sin(2 alpha)``."""
+    a, sg = _half_angle(opening_deg), _sign(mode)
+    lam = np.asarray(lam, dtype=complex)
+    return 2.0 * a * np.cos(2.0 * lam * a) + sg * math.sin(2.0 * a)
+
+
+def boundary_matrix(lam, opening_deg, mode=SYMMETRIC) -> np.ndarray:
+    """The 2x2 matrix of the free-flank conditions ``F(alpha) = F'(alpha) = 0`` on the
+    two coefficients of one symmetry class (rows: F, F'; columns: the basis functions
+    ``cos/sin (lam + 1) vartheta`` and ``cos/sin (lam - 1) vartheta``).  Its determinant
+    is ``characteristic(lam) / 2`` up to sign; a null vector gives the mode shape."""
+    a = _half_angle(opening_deg)
+    _sign(mode)
+    lam = complex(lam)
+    p, m = lam + 1.0, lam - 1.0
+    if mode == SYMMETRIC:
+        return np.array([[np.cos(p * a), np.cos(m * a)],
+                         [-p * np.sin(p * a), -m * np.sin(m * a)]], dtype=complex)
+    return np.array([[np.sin(p * a), np.sin(m * a)],
+                     [p * np.cos(p * a), m * np.cos(m * a)]], dtype=complex)
+
+
+def count_roots(opening_deg, mode=SYMMETRIC, re_max=6.3, im_max=6.1, re_min=RE_MIN, n=4000) -> int:
+    """Number of roots (with multiplicity, both members of a conjugate pair) of
+    :func:`characteristic` inside the rectangle ``re_min < Re < re_max``,
+    ``|Im| < im_max``, by the argument principle (winding number of the function along
+    the rectangle, ``n`` samples per side).  Includes the spurious antisymmetric
+    ``lambda = 1`` (see the module docstring)."""
+    corners = [complex(re_min, -im_max), complex(re_max, -im_max), complex(re_max, im_max),
+               complex(re_min, im_max), complex(re_min, -im_max)]
+    path = np.concatenate([np.linspace(c0, c1, n, endpoint=False) for c0, c1 in zip(corners[:-1], corners[1:])]
+                          + [np.array([corners[-1]])])
+    f = characteristic(path, opening_deg, mode)
+    if np.min(np.abs(f)) < 1e-10:
+        raise ArithmeticError("a root lies on the counting contour; move re_max or im_max")
+    phase = np.unwrap(np.angle(f))
+    return int(round((phase[-1] - phase[0]) / (2.0 * math.pi)))
+
+
+def _newton(lam, opening_deg, mode, iterations=60, tol=1e-14):
+    with np.errstate(all="ignore"):  # a start far from every root may overflow: it is dropped
+        for _ in range(iterations):
+            f = complex(characteristic(lam, opening_deg, mode))
+            d = complex(characteristic_derivative(lam, opening_deg, mode))
+            if d == 0 or not (np.isfinite(f) and np.isfinite(d)):
+                return None
+            step = f / d
+            lam = lam - step
+            if not np.isfinite(lam) or abs(lam) > 1e3:
+                return None
+            if abs(step) < tol * max(1.0, abs(lam)):
+                return lam
+        return lam if abs(characteristic(lam, opening_deg, mode)) < 1e-9 else None
+
+
+def eigenvalues(opening_deg, mode=SYMMETRIC, re_max=6.3, im_max=6.1) -> np.ndarray:
+    """The eigenvalues ``lambda`` (stresses ``rho^(lambda - 1)``) of the traction-free
+    wedge of full opening ``opening_deg`` (degrees, in (0, 360]) and symmetry ``mode``,
+    with ``RE_MIN < Re lambda < re_max`` and ``0 <= Im lambda < im_max``, sorted by real
+    part (then imaginary part); complex array.
+
+    Roots are found by Newton's method from a grid of starting points and checked
+    complete against the argument-principle count of :func:`count_roots` (a
+    ``RuntimeError`` if the counts differ).  The spurious antisymmetric ``lambda = 1``
+    is removed unless ``sin 2 alpha = 2 alpha cos 2 alpha`` (module docstring)."""
+    a, _ = _half_angle(opening_deg), _sign(mode)
+    found: list[complex] = []
+    for x0 in np.arange(RE_MIN, re_max + 0.5, 0.1):
+        for y0 in np.arange(0.0, im_max + 0.5, 0.25):
+            lam = _newton(complex(x0, y0), opening_deg, mode)
+            if lam is None or not (RE_MIN < lam.real < re_max and abs(lam.imag) < im_max):
+                continue
+            lam = complex(lam.real, abs(lam.imag))
+            if abs(lam.imag) < 1e-9:
+                lam = complex(lam.real, 0.0)
+            if all(abs(lam - q) > 1e-7 * max(1.0, abs(q)) for q in found):
+                found.append(lam)
+    # completeness: each complex root stands for a conjugate pair; a double root counts twice
+    total = 0
+    for q in found:
+        mult = 2 if abs(characteristic_derivative(q, opening_deg, mode)) < 1e-6 else 1
+        total += mult * (1 if q.imag == 0.0 else 2)
+    expected = count_roots(opening_deg, mode, re_max, im_max)
+    if total != expected:
+        raise RuntimeError(f"found {total} roots of the {mode} equation for opening {opening_deg} deg, "
+                           f"the argument principle counts {expected}")
+    if mode == ANTISYMMETRIC and abs(math.sin(2 * a) - 2 * a * math.cos(2 * a)) > 1e-9:
+        found = [q for q in found if abs(q - 1.0) > 1e-7]
+    found.sort(key=lambda q: (round(q.real, 12), q.imag))
+    return np.array(found, dtype=complex)
+
+
+def leading_eigenvalue(opening_deg, mode=SYMMETRIC) -> complex:
+    """The eigenvalue of smallest real part (``Im >= 0``): the field that dominates the
+    others at the apex."""
+    lam = eigenvalues(opening_deg, mode)
+    if lam.size == 0:
+        raise RuntimeError(f"no {mode} eigenvalue with Re < 6 for opening {opening_deg} deg")
+    return complex(lam[0])
+
+
+def pile_apex_opening_deg(slope_deg) -> float:
+    """Full opening ``2 alpha = 180 - 2 theta`` (degrees) of the apex of a symmetric pile
+    of slope ``theta`` (degrees, in (0, 90))."""
+    try:
+        theta = float(slope_deg)
+    except (TypeError, ValueError):
+        raise WedgeInputError(f"slope must be a number of degrees, not {slope_deg!r}") from None
+    if not (0.0 < theta < 90.0):
+        raise WedgeInputError(f"pile slope must be in (0, 90) degrees, got {theta!r}")
+    return 180.0 - 2.0 * theta
+
+
+def core_opening_deg(slope_deg, sector_deg) -> float:
+    """Full opening (degrees) of the elastic core of a pile of slope ``theta`` whose two
+    flanks carry plastic sectors of angular width ``sector_deg`` each (measured from the
+    free surface toward the axis): ``180 - 2 theta - 2 sector``."""
+    opening = pile_apex_opening_deg(slope_deg) - 2.0 * float(sector_deg)
+    if not opening > 0.0 or float(sector_deg) < 0.0:
+        raise WedgeInputError(f"plastic sectors of {sector_deg!r} deg leave no core in a pile of slope {slope_deg!r}")
+    return opening
+
+
+def pile_eigenvalues(slope_deg, mode=SYMMETRIC, **kw) -> np.ndarray:
+    """:func:`eigenvalues` of the apex of a pile of slope ``slope_deg`` (free flanks)."""
+    return eigenvalues(pile_apex_opening_deg(slope_deg), mode, **kw)
+
+
+def threshold_slope_deg(mode=SYMMETRIC, re_lambda=2.0, bracket=(1.0, 45.0)) -> float:
+    """The pile slope (degrees) at which the leading eigenvalue of the free-flank apex
+    has ``Re lambda = re_lambda`` (default 2: the field ``rho^(lambda-1)`` scales like
+    the degree-1 gravity solution); below it ``Re lambda - 1 < re_lambda - 1``.
+    Bisection on the slope; ``ValueError`` if the bracket does not change sign."""
+    from scipy.optimize import brentq
+
+    def g(theta):
+        return leading_eigenvalue(pile_apex_opening_deg(theta), mode).real - re_lambda
+    lo, hi = bracket
+    if g(lo) * g(hi) > 0:
+        raise ValueError(f"Re lambda - {re_lambda} has the same sign at slopes {lo} and {hi} deg")
+    return float(brentq(g, lo, hi, xtol=1e-10))
