@@ -156,20 +156,17 @@ def count_roots(opening_deg, mode=SYMMETRIC, re_max=6.3, im_max=6.1, re_min=RE_M
     return int(round((phase[-1] - phase[0]) / (2.0 * math.pi)))
 
 
-def _newton(lam, opening_deg, mode, iterations=60, tol=1e-14):
-    with np.errstate(all="ignore"):  # a start far from every root may overflow: it is dropped
+def _newton(starts, opening_deg, mode, iterations=60):
+    """Newton's method from every start at once; the converged points (|f| < 1e-10,
+    finite), others dropped.  Starts far from every root may overflow: they are dropped."""
+    lam = np.asarray(starts, dtype=complex).copy()
+    with np.errstate(all="ignore"):
         for _ in range(iterations):
-            f = complex(characteristic(lam, opening_deg, mode))
-            d = complex(characteristic_derivative(lam, opening_deg, mode))
-            if d == 0 or not (np.isfinite(f) and np.isfinite(d)):
-                return None
-            step = f / d
-            lam = lam - step
-            if not np.isfinite(lam) or abs(lam) > 1e3:
-                return None
-            if abs(step) < tol * max(1.0, abs(lam)):
-                return lam
-        return lam if abs(characteristic(lam, opening_deg, mode)) < 1e-9 else None
+            step = characteristic(lam, opening_deg, mode) / characteristic_derivative(lam, opening_deg, mode)
+            lam = np.where(np.isfinite(step) & (np.abs(lam) < 1e3), lam - step, np.nan)
+        ok = np.isfinite(lam)
+        ok[ok] = np.abs(characteristic(lam[ok], opening_deg, mode)) < 1e-10 * np.maximum(1.0, np.abs(lam[ok]))
+    return lam[ok]
 
 
 def eigenvalues(opening_deg, mode=SYMMETRIC, re_max=6.3, im_max=6.1) -> np.ndarray:
@@ -183,17 +180,16 @@ def eigenvalues(opening_deg, mode=SYMMETRIC, re_max=6.3, im_max=6.1) -> np.ndarr
     ``RuntimeError`` if the counts differ).  The spurious antisymmetric ``lambda = 1``
     is removed unless ``sin 2 alpha = 2 alpha cos 2 alpha`` (module docstring)."""
     a, _ = _half_angle(opening_deg), _sign(mode)
+    x0, y0 = np.meshgrid(np.arange(RE_MIN, re_max + 0.5, 0.1), np.arange(0.0, im_max + 0.5, 0.25))
     found: list[complex] = []
-    for x0 in np.arange(RE_MIN, re_max + 0.5, 0.1):
-        for y0 in np.arange(0.0, im_max + 0.5, 0.25):
-            lam = _newton(complex(x0, y0), opening_deg, mode)
-            if lam is None or not (RE_MIN < lam.real < re_max and abs(lam.imag) < im_max):
-                continue
-            lam = complex(lam.real, abs(lam.imag))
-            if abs(lam.imag) < 1e-9:
-                lam = complex(lam.real, 0.0)
-            if all(abs(lam - q) > 1e-7 * max(1.0, abs(q)) for q in found):
-                found.append(lam)
+    for lam in _newton((x0 + 1j * y0).ravel(), opening_deg, mode):
+        if not (RE_MIN < lam.real < re_max and abs(lam.imag) < im_max):
+            continue
+        lam = complex(lam.real, abs(lam.imag))
+        if abs(lam.imag) < 1e-9:
+            lam = complex(lam.real, 0.0)
+        if all(abs(lam - q) > 1e-7 * max(1.0, abs(q)) for q in found):
+            found.append(lam)
     # completeness: each complex root stands for a conjugate pair; a double root counts twice
     total = 0
     for q in found:
