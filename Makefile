@@ -25,6 +25,9 @@ test: setup
 # The book (book/, jupyter-book 1.x) into book/_build/html, then tools/check_book.py on it.
 #   make report           full meshes (the scene files' sizes)
 #   make report QUICK=1   coarse meshes (SANDPILE_QUICK=1, read by book/report_helpers.py)
+# Chapter 8's benchmark stages run first (python -m bench.book: QUICK-sized, only those
+# whose results of this code version are missing; a full build uses `make bench`'s full
+# results of this code version where present).
 # FE runs are cached in results/cache/ by scene content + code version (model/cache.py);
 # executed pages in book/_build/.jupyter_cache by their code cells. That second cache does
 # not see the model code, book/report_helpers.py or the QUICK switch, so when any of them
@@ -45,13 +48,14 @@ report: setup-report
 	mkdir -p $(BOOK_OUT)/mathjax-static/mathjax; \
 	if [ ! -f $(BOOK_OUT)/mathjax-static/mathjax/MathJax.js ]; then \
 	  (cd $(MATHJAX) && cp -rL --parents $(MATHJAX_SET) $(CURDIR)/$(BOOK_OUT)/mathjax-static/mathjax/); fi; \
-	stamp=$$( { echo "mode=$(REPORT_MODE)"; find model meshes book/report_helpers.py \
+	stamp=$$( { echo "mode=$(REPORT_MODE)"; find model meshes bench book/report_helpers.py \
 	  \( -name '*.py' -o -name '*.toml' \) -not -path '*/__pycache__/*' | sort | xargs sha256sum; } \
 	  | sha256sum | cut -c1-16); \
 	all=; if [ "$$(cat $(BOOK_OUT)/.exec-stamp 2>/dev/null)" != "$$stamp" ]; then \
 	  echo "report: model code, book/report_helpers.py or QUICK changed since the last build: re-executing every page"; \
 	  rm -rf $(BOOK_OUT)/.jupyter_cache; all=--all; fi; \
 	$(PY) book/report_helpers.py write-record; \
+	$(PY) -m bench.book; \
 	echo "report: building the book ($(REPORT_MODE))"; \
 	.venv/bin/jupyter-book build -W --keep-going $$all book; \
 	echo "$$stamp" > $(BOOK_OUT)/.exec-stamp; \

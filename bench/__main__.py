@@ -16,6 +16,40 @@ import time
 STAGES = ("default", "scaling", "mpi", "accuracy", "targets", "plots")
 
 
+def run_stage(stage: str, quick_mode: bool) -> None:
+    """One benchmark stage, QUICK-sized when ``quick_mode``."""
+    q = quick_mode
+    if stage == "default":
+        from .perf import default_scenes, linear_solvers
+        default_scenes(repeats=3, scale=1.4 if q else 1.0)
+        if q:
+            linear_solvers([2.4], scenes=("below-repose",), repeats=3)
+        else:
+            linear_solvers([2.4, 1.0])
+    elif stage == "scaling":
+        from .perf import scaling
+        scaling([1000, 1700, 2800, 4800] if q else [1000, 2500, 5000, 10000, 20000, 40000, 80000],
+                plastic_repeats=1 if q else 3, large_plastic_repeats_from=20000)
+    elif stage == "mpi":
+        from .mpi import mpi_compare
+        cases = ([("below-repose-2k", "below-repose", 1.7)] if q else
+                 [("below-repose", "below-repose", 1.0), ("at-repose-20k", "at-repose", 0.45)])
+        mpi_compare(cases, repeats=2 if q else 3)
+    elif stage == "accuracy":
+        from .accuracy import study
+        study()
+    elif stage == "targets":
+        from .targets import targets
+        # BENCH_TARGET_CASES=repose-psi0,... runs some cases (merged into targets.json);
+        # BENCH_TARGET_REPLICA=0 skips the step-cut replay check
+        targets(1500 if q else 20000, replica=os.environ.get("BENCH_TARGET_REPLICA", "1") != "0")
+    elif stage == "plots":
+        from .plots import save_all
+        save_all()
+    else:
+        raise ValueError(f"unknown stage {stage!r}; choose from {', '.join(STAGES)}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("stages", nargs="*", metavar="STAGE", help=f"any of {', '.join(STAGES)} (default: all)")
@@ -37,33 +71,7 @@ def main(argv=None) -> int:
     took = {}
     for stage in stages:
         t0 = time.perf_counter()
-        if stage == "default":
-            from .perf import default_scenes, linear_solvers
-            default_scenes(repeats=3, scale=1.4 if q else 1.0)
-            if q:
-                linear_solvers([2.4], scenes=("below-repose",), repeats=3)
-            else:
-                linear_solvers([2.4, 1.0])
-        elif stage == "scaling":
-            from .perf import scaling
-            scaling([1000, 1700, 2800, 4800] if q else [1000, 2500, 5000, 10000, 20000, 40000, 80000],
-                    plastic_repeats=1 if q else 3, large_plastic_repeats_from=20000)
-        elif stage == "mpi":
-            from .mpi import mpi_compare
-            cases = ([("below-repose-2k", "below-repose", 1.7)] if q else
-                     [("below-repose", "below-repose", 1.0), ("at-repose-20k", "at-repose", 0.45)])
-            mpi_compare(cases, repeats=2 if q else 3)
-        elif stage == "accuracy":
-            from .accuracy import study
-            study()
-        elif stage == "targets":
-            from .targets import targets
-            # BENCH_TARGET_CASES=repose-psi0,... runs some cases (merged into targets.json);
-            # BENCH_TARGET_REPLICA=0 skips the step-cut replay check
-            targets(1500 if q else 20000, replica=os.environ.get("BENCH_TARGET_REPLICA", "1") != "0")
-        elif stage == "plots":
-            from .plots import save_all
-            save_all()
+        run_stage(stage, q)
         took[stage] = time.perf_counter() - t0
         say(f"stage {stage} took {took[stage]:.0f} s")
     total = time.perf_counter() - t_all

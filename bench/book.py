@@ -1,49 +1,84 @@
-"""What book/08-accuracy-cost.md reads: the benchmark JSON, or a QUICK study run on the spot.
+"""What book/08-accuracy-cost.md reads, and the benchmark stages ``make report`` runs for it.
 
-``load(quick_build)``:
+Every benchmark result carries the code version it was measured with
+(``bench.common.bench_code_version``: the model's code version and the benchmark sources);
+the book reads only results of the current version, so a build never shows numbers of
+other code.
 
-* full build: ``bench/results/*.json`` (``make bench``) where present, else the QUICK
-  results ``bench/results/quick/*.json`` (``make bench QUICK=1``);
-* QUICK build (``SANDPILE_QUICK=1``): the QUICK results;
-* whatever the page needs and neither holds (the accuracy study, and the plastic/elastic
-  ratios with the Newton split) is run now, QUICK-sized, through the bench module (FE runs
-  through ``model.cache.cached_run``, so a rebuild reuses them) and written to
-  ``bench/results/quick/``. The MPI, scaling and target benchmarks are shown only when
-  their JSON exists (they need ``mpirun`` or take minutes).
-
-Returns ``{name: (data, source)}`` with source ``"full"``, ``"quick"`` or ``"quick, run now"``.
+* ``ensure(quick_build)`` (``python -m bench.book``, run by ``make report`` before the book
+  is built): runs, QUICK-sized, every stage whose results of the current version are
+  missing: ``default`` (cost ratios, Newton split, return-map throughput, linear solvers),
+  ``scaling``, ``mpi``, ``targets`` and ``accuracy``. A full build first looks for full
+  results of the current version (``make bench``), which it then needs not run.
+* ``load(quick_build)``: ``{name: (data, source)}``, source ``"full"`` (``make bench``,
+  bench/results/) or ``"quick"`` (bench/results/quick/, small meshes and a coarser
+  reference); whatever is still missing is run now, as in ``ensure``.
 """
 from __future__ import annotations
+
+import os
+import sys
+import time
 
 from .common import read_json
 
 NAMES = ("accuracy", "plastic_vs_elastic", "newton_split", "throughput", "linear_solvers", "scaling", "mpi",
          "targets")
-#: what the page runs itself when missing (name -> runner)
-RUN_IF_MISSING = ("accuracy", "plastic_vs_elastic")
+#: the benchmark stage that writes each result
+STAGE_OF = {"accuracy": "accuracy", "plastic_vs_elastic": "default", "newton_split": "default",
+            "throughput": "default", "linear_solvers": "default", "scaling": "scaling", "mpi": "mpi",
+            "targets": "targets"}
 
 
-def load(quick_build: bool) -> dict:
+def _current(quick_build: bool) -> dict:
     out = {}
     for name in NAMES:
         data, source = None, None
         if not quick_build:
-            data, source = read_json(name, quick_mode=False), "full"
+            data, source = read_json(name, quick_mode=False, current=True), "full"
         if data is None:
-            data, source = read_json(name, quick_mode=True), "quick"
+            data, source = read_json(name, quick_mode=True, current=True), "quick"
         out[name] = (data, source if data is not None else None)
-    missing = [n for n in RUN_IF_MISSING if out[n][0] is None]
-    if missing:
-        import os
-        os.environ["BENCH_QUICK"] = "1"
-        if "accuracy" in missing:
-            from .accuracy import study
-            study(quick_mode=True)
-        if "plastic_vs_elastic" in missing:
-            from .perf import default_scenes
-            default_scenes(repeats=3)
-        for name in NAMES:
-            if out[name][0] is None:
-                data = read_json(name, quick_mode=True)
-                out[name] = (data, "quick, run now" if data is not None else None)
     return out
+
+
+def ensure(quick_build: bool) -> dict:
+    """Run (QUICK-sized) the stages whose current results are missing; returns
+    {stage: seconds} of what was run."""
+    missing = [n for n, (d, _) in _current(quick_build).items() if d is None]
+    stages = [s for s in ("default", "scaling", "mpi", "targets", "accuracy")
+              if any(STAGE_OF[n] == s for n in missing)]
+    took = {}
+    if not stages:
+        return took
+    os.environ["BENCH_QUICK"] = "1"
+    from .__main__ import run_stage
+    for stage in stages:
+        t0 = time.perf_counter()
+        run_stage(stage, quick_mode=True)
+        took[stage] = time.perf_counter() - t0
+    return took
+
+
+def load(quick_build: bool) -> dict:
+    out = _current(quick_build)
+    if any(d is None for d, _ in out.values()):
+        ensure(quick_build)
+        out = _current(quick_build)
+    return out
+
+
+def main(argv=None) -> int:
+    quick_build = os.environ.get("SANDPILE_QUICK", "0").strip().lower() in ("1", "true", "yes", "on")
+    t0 = time.perf_counter()
+    took = ensure(quick_build)
+    if took:
+        print("report: benchmark stages for chapter 8 (QUICK-sized, this code version): "
+              + ", ".join(f"{k} {v:.0f} s" for k, v in took.items()) + f"; {time.perf_counter() - t0:.0f} s in all")
+    else:
+        print("report: benchmark results of this code version present; no stage run")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

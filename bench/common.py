@@ -120,20 +120,40 @@ def machine_info() -> dict:
     return info
 
 
+def bench_code_version() -> str:
+    """The version a benchmark result belongs to: the model's ``code_version`` and a hash
+    of the benchmark sources (bench/*.py). A result of another version is stale."""
+    import hashlib
+
+    from model.cache import code_version
+    digest = hashlib.sha256(code_version().encode())
+    for path in sorted(BENCH_DIR.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def write_json(name: str, data: dict, quick_mode: bool | None = None) -> pathlib.Path:
     q = quick() if quick_mode is None else quick_mode
     path = results_dir(q) / f"{name}.json"
     data = {"benchmark": name, "quick": q, "written": time.strftime("%Y-%m-%d %H:%M:%S %z"),
-            "machine": machine_info(), **data}
+            "code_version": bench_code_version(), "machine": machine_info(), **data}
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(json_ready(data), indent=1, allow_nan=False))
     os.replace(tmp, path)
     return path
 
 
-def read_json(name: str, quick_mode: bool | None = None) -> dict | None:
+def read_json(name: str, quick_mode: bool | None = None, current: bool = False) -> dict | None:
+    """A benchmark result, or None when absent (or, with ``current``, when it was written
+    by another code version: :func:`bench_code_version`)."""
     path = results_dir(quick() if quick_mode is None else quick_mode) / f"{name}.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    if not path.exists():
+        return None
+    data = json.loads(path.read_text())
+    if current and data.get("code_version") != bench_code_version():
+        return None
+    return data
 
 
 def say(*args):

@@ -16,6 +16,11 @@ execute:
   stderr_output: show
   exclude_patterns: []
 
+# references (sphinxcontrib-bibtex, shipped with jupyter-book 1.x): {cite}`key` in the pages,
+# the list on the references page
+bibtex_bibfiles:
+  - references.bib
+
 parse:
   myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist, substitution]
 

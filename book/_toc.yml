@@ -1,5 +1,6 @@
 # Table of contents: the landing page and one page per chapter.
-# tools/check_book.py requires a figure on every page listed under `chapters`.
+# tools/check_book.py requires a figure on every page listed under `chapters`, except the
+# references page (the bibliography).
 format: jb-book
 root: index
 chapters:
@@ -12,3 +13,4 @@ chapters:
   - file: 07-experiments
   - file: 08-accuracy-cost
   - file: 09-reproducibility
+  - file: references

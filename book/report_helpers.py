@@ -675,6 +675,65 @@ def wedge_depth_table(rows):
                      "Δk active", "Δk passive", "tilt FE", "tilt theory"], out)
 
 
+# ------------------------------------------------------------------ a pile's findings
+#: the near-apex depth window (z / H) of chapters 3-5
+NEAR_APEX_WINDOW = (0.02, 0.05)
+#: the surface zone "thins" when its opening in the deepest resolved window is below this
+#: share of its near-apex opening
+THIN_SHARE = 0.5
+#: global equilibrium: |base reaction / weight - 1| below this
+EQUILIBRIUM_TOL = 1e-8
+
+
+def pile_findings(folder, rows) -> tuple[list, dict]:
+    """Findings of one gravity pile (chapters 3 and 4) from its run folder and its
+    ``model.wedge_analysis.wedge_by_depth`` rows: is there a plastic sector attached to the
+    surface near the apex (NEAR_APEX_WINDOW), does it thin with depth (THIN_SHARE), is
+    there a plastic zone on the axis in the deepest resolved window, is the base pressure
+    under the apex below the column weight, and is global equilibrium met
+    (EQUILIBRIUM_TOL). Returns (findings, texts): ``texts`` are the sentences the page
+    glues, chosen from the same numbers."""
+    s = summary(folder)
+    near = next(r for r in rows if tuple(r["depth_window"]) == NEAR_APEX_WINDOW)
+    resolved = [r for r in rows if r["resolved"] and r["depth_window"][0] >= NEAR_APEX_WINDOW[0]]
+    deep = resolved[-1] if resolved else None
+    open_near = near["opening_angle_deg"] if near["exists"] else 0.0
+    open_deep = (deep["opening_angle_deg"] or 0.0) if deep else float("nan")
+    win = lambda r: f"{r['depth_window'][0]:g}–{r['depth_window'][1]:g} H"
+    thins = None if deep is None or not near["exists"] else bool(open_deep < THIN_SHARE * open_near)
+    axis = None if deep is None else bool(deep["axis_zone_deg"] > 0)
+    base = base_summary(folder)
+    eq = s["equilibrium"]["relative_error"]
+    findings = [
+        Finding("a plastic sector is attached to the free surface near the apex",
+                f"{open_near:.0f}° wide at {win(near)}", "at least one 2° sector more than half plastic",
+                bool(near["exists"])),
+        Finding("the surface zone thins with depth",
+                "–" if deep is None else f"{open_near:.0f}° at {win(near)}, {open_deep:.0f}° at {win(deep)}",
+                f"deepest resolved opening < {THIN_SHARE:g} × near-apex opening", thins),
+        Finding("a separate plastic zone grows from the axis",
+                "–" if deep is None else f"axis zone {deep['axis_zone_deg']:.0f}° wide at {win(deep)}",
+                "axis zone wider than 0° in the deepest resolved window", axis),
+        Finding("the base pressure under the apex is below the column weight (arching)",
+                f"{base['centre']:.3f} ρgH against 1 ρgH", "centre value < 1", bool(base["centre"] < 1.0)),
+        Finding("global equilibrium: base reaction = weight", f"{eq:.1e} (relative)",
+                f"< {EQUILIBRIUM_TOL:g}", bool(eq < EQUILIBRIUM_TOL)),
+    ]
+    texts = {
+        "surface": verdict(near["exists"],
+                           f"a plastic sector {open_near:.0f}° wide is attached to the free surface at {win(near)}",
+                           f"no plastic sector is attached to the free surface at {win(near)}"),
+        "thinning": verdict(thins, f"deeper it thins, to {open_deep:.0f}° at {win(deep) if deep else ''}",
+                            f"deeper it does not thin ({open_deep:.0f}° at {win(deep) if deep else ''})",
+                            "the mesh resolves no deeper window"),
+        "axis": verdict(axis, f"a separate plastic zone, {deep['axis_zone_deg']:.0f}° wide around the axis, "
+                              f"grows at {win(deep)}" if deep else "",
+                        "no plastic zone is attached to the axis in the deepest resolved window",
+                        "the axis zone is not resolved"),
+    }
+    return findings, texts
+
+
 # ------------------------------------------------------------------ tangent check
 def fd_tangent_errors(material, n=2000, seed=0, rel_step=1e-6):
     """Consistent tangent of material.return_map against central finite differences of

@@ -12,8 +12,16 @@ For every page of the table of contents (the root and the chapters) it checks th
 * no error output: no element whose class contains ``error`` or ``traceback`` inside a
   cell output, no element with a class containing ``traceback`` anywhere, and no text
   ``Traceback`` anywhere in the page body;
-* every chapter (the pages under ``chapters:`` in the toc; the root page is exempt) has at
+* every chapter (the pages under ``chapters:`` in the toc; the root page and the references
+  page are exempt) has at
   least one figure: a ``<figure>`` holding an ``<img>`` that resolves, with a caption;
+
+* no result number is typed into the page's prose (:func:`typed_numbers`, on the MyST
+  source ``<book>/<page>.md``): decimals, percentages, degrees, powers of ten and cell
+  counts outside code cells, math, inline code and roles such as ``{glue:text}`` must come
+  from a cell (glue). Allowed: scene inputs (every number of ``model/scenes/*.toml``),
+  the short list :data:`ALLOWED` (reference values from the literature, software
+  versions), and numbers right after "Eq.", "Sec.", "§", "Fig." or "Table";
 
 then renders the page with Chromium to ``DIR/<page>.png`` (default
 ``<html>/../screenshots``), letting scripts (MathJax) run first, and checks the rendered
@@ -39,8 +47,24 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
                   "--hide-scrollbars"]
 WINDOW = "1200,4000"
+
+#: typed numbers that are not results of this build: value -> why it may be typed
+ALLOWED = {
+    "6.69": "reference: log-spiral upper bound of a vertical cut's stability factor (Chen 1975)",
+    "30.14": "reference: Prandtl's bearing-capacity factor Nc at phi = 30 deg",
+    "0.5": "software version: dolfinx 0.5",
+    "1.24": "software version: numpy 1.24.2",
+}
+#: what a result-like number looks like (as ../shared/tools/typed_numbers.py counts them)
+NUMBER = re.compile(r"(?<![\w.])(\d+\.\d+|\d+(?:\.\d+)?\s?%|\d+(?:\.\d+)?\s?°|\d+(?:\.\d+)?\s?k\b|"
+                    r"10⁻?[⁰¹²³⁴⁵⁶⁷⁸⁹]+|\d[\d ]*\d\s+cells)")
+REFERENCE_BEFORE = re.compile(r"(Sec\.|§|Eq\.|eq\.|Fig\.|Table|Chapter|chapter)\s*$")
 #: virtual time (ms) Chromium gives the page's scripts (MathJax typesetting) before capturing
 SCRIPT_BUDGET_MS = "20000"
+
+
+#: chapter pages that need no figure
+NO_FIGURE_PAGES = ("references",)
 
 
 @dataclasses.dataclass
@@ -153,6 +177,64 @@ def inspect_page(path: pathlib.Path, chapter: bool) -> PageReport:
     return report
 
 
+def scene_inputs(repo: pathlib.Path) -> set[str]:
+    """Every number of the scene files (model/scenes/*.toml), as the strings prose may use
+    for it ('20', '20.0', '0.005')."""
+    import tomllib
+    values = set()
+
+    def walk(node):
+        if isinstance(node, dict):
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+        elif isinstance(node, (int, float)) and not isinstance(node, bool):
+            values.add(float(node))
+    for path in sorted((repo / "model" / "scenes").glob("*.toml")):
+        walk(tomllib.loads(path.read_text()))
+    return {f"{v:g}" for v in values}
+
+
+def _prose(text: str) -> list[str]:
+    """The prose lines of a MyST page (line numbers kept): front matter, code cells,
+    display and inline math, inline code, roles ({glue:text}`...`, {eq}`...`) and
+    directive option lines blanked; directive bodies such as figure captions stay prose."""
+    def blank(m):
+        return "\n" * m.group(0).count("\n")
+    text = re.sub(r"\A---\n.*?\n---\n", blank, text, count=1, flags=re.S)
+    text = re.sub(r"^```\{code-cell\}.*?^```", blank, text, flags=re.S | re.M)
+    text = re.sub(r"^```\{math\}.*?^```", blank, text, flags=re.S | re.M)
+    text = re.sub(r"\$\$.*?\$\$", blank, text, flags=re.S)
+    text = re.sub(r"\$[^$\n]+\$", "", text)
+    text = re.sub(r"\{[a-z:-]+\}`[^`\n]*`", "", text)
+    text = re.sub(r"`[^`\n]*`", "", text)
+    lines = text.split("\n")
+    return ["" if re.match(r"\s*(:[\w-]+:|```)", ln) else ln for ln in lines]
+
+
+def typed_numbers(source: pathlib.Path, scene_values: set[str]) -> list[str]:
+    """Problems: result-like numbers typed into the prose of one MyST page (``scene_values``:
+    :func:`scene_inputs`; percentages and powers of ten are never scene inputs)."""
+    problems = []
+    for n, line in enumerate(_prose(source.read_text(encoding="utf-8")), 1):
+        if line.lstrip().startswith("#"):
+            continue
+        for m in NUMBER.finditer(line):
+            if REFERENCE_BEFORE.search(line[:m.start()]):
+                continue
+            token = m.group(0).replace(" ", "")
+            if token in ALLOWED:
+                continue
+            value = re.fullmatch(r"(\d+(?:\.\d+)?)°?", token)  # a scene input, bare or in degrees
+            if value and f"{float(value.group(1)):g}" in scene_values:
+                continue
+            problems.append(f"typed number {m.group(0).strip()!r} in prose, line {n} "
+                            f"(glue it from a cell): {line.strip()[:90]}")
+    return problems
+
+
 def toc_pages(toc: pathlib.Path) -> list[tuple[str, bool]]:
     """[(docname, is_chapter)] from a jupyter-book toc: the root, then the chapters."""
     import yaml
@@ -215,7 +297,14 @@ def main(argv=None) -> int:
     if not html_dir.is_dir() or not toc.is_file():
         print(f"check_book: no built book at {html_dir} (or no toc at {toc}); run `make report`", file=sys.stderr)
         return 2
-    reports = [inspect_page(html_dir / f"{name}.html", chapter) for name, chapter in toc_pages(toc)]
+    pages = toc_pages(toc)
+    reports = [inspect_page(html_dir / f"{name}.html", chapter and name not in NO_FIGURE_PAGES)
+               for name, chapter in pages]
+    scene_values = scene_inputs(toc.resolve().parent.parent)
+    for r in reports:
+        source = toc.parent / f"{r.name}.md"
+        if source.is_file():
+            r.problems += typed_numbers(source, scene_values)
     if not args.no_screenshots:
         if not pathlib.Path(CHROMIUM).exists():
             print(f"check_book: {CHROMIUM} not found (apt-get install chromium)", file=sys.stderr)
