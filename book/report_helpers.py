@@ -816,6 +816,23 @@ def write_build_record() -> None:
         BUILD_RECORD.write_text(text)
 
 
+def page_times() -> list[tuple[str, float]]:
+    """(page, execution seconds) of every page in the book's execution cache
+    (book/_build/.jupyter_cache, written by myst-nb), in page order."""
+    cache_dir = BOOK_DIR / "_build" / ".jupyter_cache"
+    if not cache_dir.is_dir():
+        return []
+    from jupyter_cache import get_cache
+    cache = get_cache(str(cache_dir))
+    times = {}
+    for record in cache.list_cache_records():
+        name = pathlib.Path(record.uri).stem
+        seconds = (record.data or {}).get("execution_seconds")
+        if seconds is not None:
+            times[name] = float(seconds)
+    return sorted(times.items())
+
+
 def record_build(seconds: float, mode: str, stamp: str = "") -> None:
     """Append this build to results/book-builds.jsonl and refresh the build record."""
     BUILD_LOG.parent.mkdir(parents=True, exist_ok=True)
@@ -832,6 +849,8 @@ def _main(argv):
         return 0
     if argv[:1] == ["record-build"] and len(argv) in (3, 4):
         record_build(float(argv[1]), argv[2], argv[3] if len(argv) == 4 else "")
+        for page, page_seconds in page_times():
+            print(f"report: page {page:24s} executed in {page_seconds:7.1f} s (last execution)")
         print(f"report: the build took {float(argv[1]):.0f} s ({argv[2]}; set-up excluded); "
               f"recorded in {BUILD_LOG.relative_to(REPO)}")
         return 0
