@@ -45,6 +45,11 @@ if str(REPO) not in sys.path:
 # the VTK wheel and Debian's libraries instantiate the same std::regex templates with
 # different C++ ABIs). Import this module before anything that imports dolfinx.
 # (Run as a script, for the build record of `make report`, it imports neither.)
+# pooch (under pyvista) imports tqdm.auto, which in a kernel without ipywidgets warns that
+# its notebook widget is missing; the book draws no progress bars
+import warnings  # noqa: E402
+warnings.filterwarnings("ignore", message="IProgress not found")
+
 if __name__ != "__main__":
     if "dolfinx" in sys.modules and "vtkmodules.vtkRenderingAnnotation" not in sys.modules:
         raise ImportError("import report_helpers before dolfinx (model.run, model.verification, ...): "
