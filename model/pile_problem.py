@@ -20,7 +20,7 @@ import math
 from meshes.pile import AXIS, SEGMENT_TAG0, MeshParameterError, PileMeshSpec, base_tags
 
 from .material import MaterialParameterError, MohrCoulomb
-from .scene import SceneError
+from .scene import SceneError, mesh_sizes
 from .solver import DirichletSpec, NewtonSettings
 
 
@@ -53,7 +53,8 @@ class PileProblem:
 
 
 def mesh_spec_from_scene(scene: dict) -> PileMeshSpec:
-    g, m, b = scene["geometry"], scene["mesh"], scene["base"]
+    g, b = scene["geometry"], scene["base"]
+    m = mesh_sizes(scene)   # the scene's sizes divided by mesh.refine
     spec = PileMeshSpec(slope_deg=g["slope_deg"], height=g["height"], size=m["size"], half=g["half"],
                         apex_size=m.get("apex_size"), surface_size=m.get("surface_size"),
                         grading_length=m["grading_length"], base_segments=b["segments"])
