@@ -39,6 +39,11 @@ BOOK_DIR = pathlib.Path(__file__).resolve().parent
 REPO = BOOK_DIR.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+# the book's caches live in the repository, where `make clean` and the reproducibility
+# page expect them (the model's defaults are the user cache, model/cache.py)
+os.environ.setdefault("SANDPILE_RUN_CACHE", str(REPO / "results" / "cache"))
+os.environ.setdefault("SANDPILE_STATE_DIR", str(REPO / "results" / "states"))
+os.environ.setdefault("SANDPILE_MESH_CACHE", str(REPO / "meshes" / "cache"))
 
 # VTK must be loaded before dolfinx: with dolfinx's C++ libraries loaded first, VTK's
 # scalar bars abort the kernel (std::bad_alloc in std::regex inside vtk::is_printf_format;

@@ -7,7 +7,6 @@ the cache of generated ``.msh`` files.
 from .pile import (
     AXIS,
     BASE,
-    DEFAULT_CACHE_DIR,
     DOMAIN,
     LEFT_FLANK,
     MAX_CELLS,
@@ -18,15 +17,16 @@ from .pile import (
     PileMeshSpec,
     base_tags,
     build_pile_model,
+    default_cache_dir,
     facet_tags,
     gmsh_is_initialized,
     pile_msh_path,
+    user_cache_dir,
 )
 
 __all__ = [
     "AXIS",
     "BASE",
-    "DEFAULT_CACHE_DIR",
     "DOMAIN",
     "LEFT_FLANK",
     "MAX_CELLS",
@@ -37,7 +37,9 @@ __all__ = [
     "PileMeshSpec",
     "base_tags",
     "build_pile_model",
+    "default_cache_dir",
     "facet_tags",
     "gmsh_is_initialized",
     "pile_msh_path",
+    "user_cache_dir",
 ]

@@ -36,7 +36,7 @@ curvature and the boundary are switched off, as in :mod:`meshes.pile`):
 * ``point_size`` at the singular point (toe of the cut, edge of the footing), growing
   linearly with the distance ``d``: ``point_size + growth * d`` (capped at ``size``).
 
-Files are written once into :data:`meshes.pile.DEFAULT_CACHE_DIR` under a name holding
+Files are written once into :func:`meshes.pile.default_cache_dir` under a name holding
 the sha256 of the spec, with the gmsh helpers and the atomic-write scheme of
 :mod:`meshes.pile`. :func:`vertical_cut_level` and :func:`strip_footing_level` give the
 refinement ladders of the benchmark study (level 0 coarsest, sizes / sqrt(2) per level).
@@ -50,7 +50,6 @@ import math
 import pathlib
 
 from .pile import (
-    DEFAULT_CACHE_DIR,
     MAX_CELLS,
     MeshParameterError,
     _TRI_PER_H2,

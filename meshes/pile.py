@@ -92,7 +92,8 @@ __all__ = [
     "AXIS",
     "SEGMENT_TAG0",
     "MAX_CELLS",
-    "DEFAULT_CACHE_DIR",
+    "default_cache_dir",
+    "user_cache_dir",
     "MeshParameterError",
     "PileMeshSpec",
     "base_tags",
@@ -121,8 +122,30 @@ MIN_SIZE = 1e-3
 #: Smallest accepted ``apex_size`` / ``surface_size`` (relative to the height).
 MIN_REFINED_SIZE = 1e-6
 
-#: Default cache folder for generated ``.msh`` files (git-ignored).
-DEFAULT_CACHE_DIR = pathlib.Path(__file__).resolve().parent / "cache"
+#: root of every cache of the project (meshes, runs, stored states); see :func:`user_cache_dir`
+CACHE_ROOT_ENV = "SANDPILE_CACHE_DIR"
+#: the mesh cache alone
+MESH_CACHE_ENV = "SANDPILE_MESH_CACHE"
+
+
+def user_cache_dir(kind: str, env: str | None = None) -> pathlib.Path:
+    """The folder of one cache (``kind`` = meshes, runs, states), never inside the
+    installed package: ``$<env>`` when set; else ``$SANDPILE_CACHE_DIR/<kind>``; else
+    ``$XDG_CACHE_HOME/sandpile/<kind>`` (``XDG_CACHE_HOME`` defaults to ``~/.cache``).
+    This is the project's one cache-location rule; it lives in the lowest layer so that
+    the mesh generator uses it without importing ``model``."""
+    if env and os.environ.get(env):
+        return pathlib.Path(os.environ[env])
+    if os.environ.get(CACHE_ROOT_ENV):
+        return pathlib.Path(os.environ[CACHE_ROOT_ENV]) / kind
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(pathlib.Path.home() / ".cache")
+    return pathlib.Path(xdg) / "sandpile" / kind
+
+
+def default_cache_dir() -> pathlib.Path:
+    """Cache folder for generated ``.msh`` files: ``$SANDPILE_MESH_CACHE``, else
+    :func:`user_cache_dir` ("meshes"); read at every call (the environment may change)."""
+    return user_cache_dir("meshes", MESH_CACHE_ENV)
 
 # Triangles per unit area for a mesh of equilateral triangles of edge h: 1/(sqrt(3)/4 h^2).
 _TRI_PER_H2 = 4.0 / math.sqrt(3.0)
@@ -554,8 +577,8 @@ def build_pile_model(spec: PileMeshSpec) -> None:
 def pile_msh_path(spec: PileMeshSpec, cache_dir=None) -> pathlib.Path:
     """Path of the cached ``.msh`` (format 4.1, ASCII) for ``spec``, generated if needed.
 
-    The file lives in ``cache_dir`` (default :data:`DEFAULT_CACHE_DIR`,
-    ``<repo>/meshes/cache/``, created if missing) under a name containing
+    The file lives in ``cache_dir`` (default :func:`default_cache_dir`, created if
+    missing) under a name containing
     ``spec.cache_key()``; an existing file is returned as is.  A new file is
     written under a temporary name in the same folder and moved into place
     with :func:`os.replace`, so readers never see a partial file and
@@ -578,7 +601,7 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
     a temporary name and moved into place with :func:`os.replace`. gmsh is initialised
     and finalised here unless the caller already did, whose current model is restored."""
     spec.validate()
-    cache_dir = pathlib.Path(DEFAULT_CACHE_DIR if cache_dir is None else cache_dir)
+    cache_dir = pathlib.Path(default_cache_dir() if cache_dir is None else cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     path = cache_dir / spec.file_name()
     if path.is_file():

@@ -8,7 +8,8 @@ name. It is stored once under the key
 
     sha256(gravity part, sorted JSON) + code_version()
 
-in ``results/states/`` (git-ignored; ``state_dir`` overrides it), and every scene with the
+in the state cache (``$SANDPILE_STATE_DIR``, else ``$SANDPILE_CACHE_DIR/states``, else
+``$XDG_CACHE_HOME/sandpile/states``; ``state_dir`` overrides it), and every scene with the
 same gravity part starts from it instead of recomputing it: a sweep of 20 segment
 positions solves gravity once. ``start_from = {scene = ..., set = [...]}`` in a scene
 names the state explicitly; the two gravity parts must then be equal, and the first key
@@ -42,11 +43,10 @@ STATE_DIR_ENV = "SANDPILE_STATE_DIR"
 
 
 def default_state_dir() -> pathlib.Path:
-    """``results/states/`` of the repository, or ``$SANDPILE_STATE_DIR``."""
-    if os.environ.get(STATE_DIR_ENV):
-        return pathlib.Path(os.environ[STATE_DIR_ENV])
-    from .run import REPO_ROOT
-    return REPO_ROOT / "results" / "states"
+    """``$SANDPILE_STATE_DIR``, else the user cache's ``states`` folder
+    (``meshes.pile.user_cache_dir``); never inside the installed package."""
+    from meshes.pile import user_cache_dir
+    return user_cache_dir("states", STATE_DIR_ENV)
 
 
 def gravity_part(scene: dict) -> dict:

@@ -433,8 +433,7 @@ def test_reexports():
 
     for name in ("PileMeshSpec", "MeshParameterError", "pile_msh_path", "build_pile_model", "base_tags"):
         assert getattr(meshes, name) is getattr(meshes.pile, name)
-    assert meshes.pile.DEFAULT_CACHE_DIR.name == "cache"
-    assert meshes.pile.DEFAULT_CACHE_DIR.parent.name == "meshes"
+    assert meshes.default_cache_dir is meshes.pile.default_cache_dir
 
 
 # ------------------------------------------------------------------------- validation
