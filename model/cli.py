@@ -1,4 +1,8 @@
-"""Command line: ``python -m model run SCENE``, ``python -m model point ...``.
+"""Command line: ``sandpile`` (the same as ``python -m model``).
+
+``sandpile run SCENE [--set section.key=value ...] [--out DIR] [--check]``,
+``sandpile keys [SECTION]`` (every scene key with type, default and meaning),
+``sandpile scenes``, ``sandpile point ...`` (material-point driver), ``sandpile --version``.
 
 Exit codes: 0 success; 1 a solve that stopped before the full load (its last converged
 state and a summary with ``converged: false`` are written); 2 invalid input, refused
@@ -27,14 +31,25 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def _version() -> str:
+    from .cache import package_version
+    return f"sandpile {package_version()}"
+
+
 def _parser():
-    p = _Parser(prog="python -m model", description="Mohr-Coulomb sandpile model")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = _Parser(prog="sandpile", description="Mohr-Coulomb sandpile model (also: python -m model)")
+    p.add_argument("--version", action="version", version=_version())
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a scene (a name in model/scenes or a TOML path)")
     run.add_argument("scene")
-    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    run.add_argument("--out", type=pathlib.Path, default=None, help="output folder (default results/<scene>)")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override a scene key (see `sandpile keys`); booleans: true or false")
+    run.add_argument("--out", type=pathlib.Path, default=None,
+                     help="output folder (default ./results/<scene>, ./results/<scene>+<overrides> with --set)")
+    run.add_argument("--check", action="store_true", help="validate the scene and overrides; compute nothing")
     run.add_argument("--quiet", action="store_true", help="no per-step log and no progress bar")
+    keys = sub.add_parser("keys", help="list every scene key with its type, default and meaning")
+    keys.add_argument("section", nargs="?", default=None)
     point = sub.add_parser("point", help="material-point driver: stresses along a strain path")
     for name in ("E", "nu", "c", "phi", "psi"):
         point.add_argument(f"--{name}", type=float, required=True)
@@ -72,9 +87,15 @@ def main(argv=None) -> int:
             return _fail(str(exc))
         write_stress_csv(run_strain_path(material, strains), sys.stdout)
         return 0
-    from .scene import SceneError, available_scenes, load_scene
+    from .scene import SceneError, available_scenes, key_reference_text, load_scene
     if args.command == "scenes":
         print("\n".join(available_scenes()))
+        return 0
+    if args.command == "keys":
+        try:
+            print(key_reference_text(args.section))
+        except SceneError as exc:
+            return _fail(str(exc))
         return 0
     from meshes.pile import MeshParameterError
 
@@ -96,15 +117,23 @@ def main(argv=None) -> int:
     except MaterialParameterError as exc:
         return _fail(f"material: {exc}")
     from .run import default_out_dir, run_scene
-    out = args.out or default_out_dir(scene)
+    out = args.out or default_out_dir(scene, args.overrides)
     problem = _out_problem(out)
     if problem:
         return _fail(problem)
+    if args.check:
+        print(f"ok: scene {scene['name']!r} ({scene['source']}) is valid"
+              + (f" with {len(args.overrides)} override(s)" if args.overrides else "")
+              + f"; a run would write {out}")
+        return 0
     log = None if args.quiet else (lambda line: print(line, flush=True))
-    summary = run_scene(scene, out, log=log, progress=not args.quiet and sys.stderr.isatty())
+    # on a terminal: a progress bar, the log lines written around it; otherwise the log's
+    # one line per step
+    summary = run_scene(scene, out, log=log, progress=not args.quiet and sys.stderr.isatty(),
+                        overrides=args.overrides)
     from mpi4py import MPI
     if MPI.COMM_WORLD.rank == 0:
-        brief = {k: summary[k] for k in ("scene", "converged", "load_factor_reached", "plastic_fraction",
+        brief = {k: summary[k] for k in ("scene", "converged", "load_factor_reached", "plastic_area_fraction",
                                          "newton_iterations_total")}
         brief["time_s"] = round(summary["timing_s"]["run_total"], 2)
         brief["cells"] = summary["mesh"]["cells"]

@@ -269,6 +269,22 @@ def interpolate_to(function, space_family: tuple):
     return out
 
 
+def cell_vertex_evaluator(domain, function):
+    """A function of no argument returning (x, u): the coordinates (owned cells, 3, 2) of
+    the vertices of this rank's owned triangles and the values (owned cells, 3, 2) of the
+    vector ``function`` there (expressions compiled once, evaluated at every call)."""
+    vertices = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])   # the reference triangle
+    x_expr = expression(ufl.SpatialCoordinate(domain), vertices)
+    u_expr = expression(function, vertices)
+    cells = np.arange(num_owned_cells(domain), dtype=np.int32)
+
+    def evaluate():
+        x = eval_expression(x_expr, cells).reshape(len(cells), 3, 2)
+        u = eval_expression(u_expr, cells).reshape(len(cells), 3, 2)
+        return x, u
+    return evaluate
+
+
 def dg0_function(domain, values_per_cell: np.ndarray, name: str, shape=None):
     """A DG0 function (scalar, or vector/tensor of ``shape``) from owned-cell values."""
     if shape is None:

@@ -74,12 +74,12 @@ def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
     return {"path": path, "groups": groups}
 
 
-def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dict:
+def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overrides=()) -> dict:
     """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
-    from .run import _say_to, default_out_dir, write_run_folder
+    from .run import UNITS, _say_to, default_out_dir, provenance, write_run_folder
 
     t_start = time.perf_counter()
-    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
+    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
     check_general(scene, comm)
     effects = scene["effects"]
     loading = scene["loading"]
@@ -124,6 +124,8 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dic
     if comm.rank == 0:
         summary = {
             "scene": scene["name"],
+            "provenance": provenance(scene, overrides),
+            "units": UNITS,
             "parameters": {k: v for k, v in scene.items() if k != "source"},
             "scene_file": scene.get("source"),
             "mesh_file": str(mesh_path(scene)),
@@ -143,6 +145,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD) -> dic
             "timing_s": solver.timings.as_dict(),
             "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms},
             "mesh": sizes,
+            "plastic_point_fraction": plastic_mean,
             "plastic_fraction": plastic_mean,
             "versions": fc.versions(),
         }

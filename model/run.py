@@ -1,13 +1,17 @@
 """Run a scene: mesh, solve, and write its outputs atomically.
 
-Outputs in the run folder (default ``results/<scene>/``):
+Outputs in the run folder (default ``results/<scene>/`` under the current working
+directory, ``results/<scene>+<overrides>/`` for a run with overrides; see
+:func:`default_out_dir`):
 
-* ``summary.json``: resolved parameters, ``converged``, ``load_factor_reached``, the
-  per-step Newton history, the time split, mesh sizes, plastic fraction, the global
-  equilibrium check (base reaction against weight) and the software versions;
-* ``fields.xdmf`` (+ ``.h5``) for ParaView: displacement (P1), cell-averaged stress
-  (tension positive, [sxx, syy, szz, sxy]), plastic indicator (fraction of the cell's
-  quadrature points at yield) and equivalent plastic strain;
+* ``summary.json``: what the run was (``provenance``: scene file, overrides, code version
+  = source hash and git commit; ``parameters``: the resolved scene), ``units`` and sign
+  convention, ``converged``, ``load_factor_reached``, the per-step Newton history, the
+  ``load_displacement`` record per step, the time split, mesh sizes, plastic fractions by
+  area and by quadrature point, the global equilibrium check (base reaction against
+  weight), the software versions, and ``null_means`` for every null it holds;
+* ``fields.xdmf`` (+ ``fields.bin``) for ParaView, one time value per load step, whole
+  pile (``model.field_series``);
 * ``stress_qp.npz``: ``x`` (N,2), ``stress`` (N,4, tension positive), ``plastic`` (N,),
   ``weight`` (N,) = quadrature weight * |J|, for the whole pile (a half pile is
   mirrored: x -> -x, sxy -> -sxy);
@@ -20,11 +24,14 @@ whose solve fails still writes its last converged state, with ``converged: false
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
 import pathlib
+import re
 import shutil
+import sys
 import time
 import uuid
 
@@ -38,6 +45,7 @@ from . import fem_compat as fc
 from . import states
 from .pile_problem import problem_from_scene
 from .scene import SceneError
+from .field_series import FieldSeries
 from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -47,8 +55,80 @@ PROBE_STEP_CUTS = 3
 PROBE_ITERATIONS = 25
 
 
-def default_out_dir(scene: dict) -> pathlib.Path:
-    return REPO_ROOT / "results" / scene["name"]
+#: longest override suffix of a default output folder name kept readable (else a hash)
+READABLE_SUFFIX = 60
+
+
+def default_out_dir(scene: dict, overrides=()) -> pathlib.Path:
+    """``results/<scene name>`` under the current working directory; with overrides,
+    ``results/<name>+<override>+<override>`` (characters other than letters, digits and
+    ``._=-`` become ``_``), or ``results/<name>+<sha256 of the overrides, 10 hex>`` when
+    that would exceed READABLE_SUFFIX characters. Never inside the installed package."""
+    name = scene["name"]
+    if overrides:
+        readable = "+".join(re.sub(r"[^A-Za-z0-9._=-]", "_", o.replace(" ", "")) for o in overrides)
+        if len(readable) > READABLE_SUFFIX:
+            readable = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:10]
+        name = f"{name}+{readable}"
+    return pathlib.Path.cwd() / "results" / name
+
+
+#: what the numbers of a summary are measured in, and their signs
+UNITS = {
+    "length": "geometry.height H is the length unit; coordinates, displacements and mesh sizes "
+              "in the same unit as geometry.height",
+    "stress": "the unit of material.E and material.cohesion (rho g H when E is given in rho g H, "
+              "as in the scene files); loading.unit_weight = rho g",
+    "force": "stress x length per unit thickness (plane strain)",
+    "angles": "degrees",
+    "sign_convention": "tension positive (stress_qp.npz, fields.xdmf sxx..sxy, steps); FE frame x "
+                       "horizontal (axis x = 0), y up (base y = 0); p is compression positive; "
+                       "apex_settlement is the apex's downward displacement (positive down); the wedge "
+                       "block uses the paper's frame (compression positive, r outward, z down from the apex)",
+    "load_factor": "the multiplier of gravity (and tractions): 1 = the full weight",
+}
+
+
+def _null_meanings(summary: dict) -> dict:
+    """Why each top-level entry of a summary is null (every null is explained)."""
+    why = {
+        "first_yield_load_factor": "computed only for c > 0 (the elastic jump to first yield); "
+                                   "with c = 0 the pile yields at the first load",
+        "collapse_load_factor": "not a ramp-to-collapse run (loading.mode = steps)",
+        "collapse": "not a ramp-to-collapse run (loading.mode = steps)",
+        "construction": "the pile was not poured in layers (construction.mode = switch-on or absent)",
+        "failure": "the solve converged",
+        "experiment": "no probe or basal-segment experiment in this scene",
+        "scene_file": "the scene was built in code, not read from a file",
+    }
+    meanings = {k: why.get(k, "not computed for this scene") for k, v in summary.items() if v is None}
+    if isinstance(summary.get("wedge"), dict) and "skipped" not in summary["wedge"]:
+        meanings["wedge.*"] = ("a null inside the wedge block is a quantity with no value in that bin or "
+                               "window: a sector or depth band with no quadrature point (plastic_fraction, "
+                               "pairwise), or no surface wedge detected there (opening angle, k, tilt, root)")
+    return meanings
+
+
+def _explain_wedge(wedge: dict) -> dict:
+    """Add ``resolved_reason`` to a wedge block (and its depth rows) that is not resolved:
+    how many angular sectors of its depth window hold fewer quadrature points than the
+    criterion of ``wedge_analysis.outer_wedge`` asks."""
+    import inspect
+
+    from . import wedge_analysis
+    need = inspect.signature(wedge_analysis.outer_wedge).parameters["min_points"].default
+    sectors = wedge.get("wedge_sectors")
+    if isinstance(sectors, dict) and sectors.get("resolved") is False and "n_points" in sectors:
+        counts = np.asarray(sectors["n_points"])
+        wedge["resolved_reason"] = (
+            f"{int(np.sum(counts < need))} of {len(counts)} angular sectors of the depth window "
+            f"z/H in {list(sectors['depth_window'])} hold fewer than {need} quadrature points: the mesh is "
+            "too coarse near the apex for this window (refine the mesh, e.g. mesh.refine = 2)")
+    for row in wedge.get("by_depth", []) or []:
+        if isinstance(row, dict) and row.get("resolved") is False:
+            row["resolved_reason"] = (f"a sector of this depth band holds fewer than {need} quadrature points "
+                                      f"({row.get('n_points')} points in the band)")
+    return wedge
 
 
 def _json_ready(obj):
@@ -84,27 +164,6 @@ def gather_quadrature_data(solver, half: bool) -> dict | None:
     order = np.lexsort((data["x"][:, 1].round(12), data["x"][:, 0].round(12)))
     data = {k: v[order] for k, v in data.items()}
     return mirror_half(data) if half else data
-
-
-def _cell_averages(solver):
-    """Quadrature-weighted cell averages (owned cells) for the XDMF output."""
-    n_owned = fc.num_owned_cells(solver.domain)
-    w = solver.point_weights / solver.point_weights.sum()
-    stress = np.einsum("q,cqk->ck", w, solver.stress_n[:n_owned])
-    plastic = solver.plastic_n[:n_owned] @ w
-    eps_p = solver.plastic_strain_eq[:n_owned] @ w
-    return stress, plastic, eps_p
-
-
-def write_fields(path: pathlib.Path, solver) -> None:
-    stress, plastic, eps_p = _cell_averages(solver)
-    functions = [
-        fc.interpolate_to(solver.u, ("Lagrange", 1)),
-        fc.dg0_function(solver.domain, stress, "stress", shape=(4,)),
-        fc.dg0_function(solver.domain, plastic, "plastic"),
-        fc.dg0_function(solver.domain, eps_p, "equivalent_plastic_strain"),
-    ]
-    fc.write_xdmf(path, solver.domain, functions, solver.comm)
 
 
 def _wedge_check(scene: dict, data: dict, converged: bool):
@@ -255,6 +314,119 @@ def _pour_in_layers(solver, problem, construction, say):
     return {"mode": "layers", "layers": layers}
 
 
+#: the summary's names that could be read two ways
+FIELD_MEANINGS = {
+    "plastic_area_fraction": "area fraction of the pile at yield: sum(weight * plastic) / sum(weight) over the "
+                             "quadrature points (weight = quadrature weight * |J|)",
+    "plastic_point_fraction": "fraction of the quadrature points at yield (unweighted; the log's 'plastic qp')",
+    "plastic_fraction": "the same number as plastic_area_fraction (kept for existing readers)",
+    "parameters": "the resolved scene: every key, defaults filled in, overrides applied",
+    "load_displacement": "one record per converged step: load_factor (or layer, or 1 + probe_factor), "
+                         "apex_settlement (-u_y at the apex, positive down) and max_displacement (largest |u| "
+                         "over the displacement nodes)",
+    "steps": "every attempted load step: load factor aimed at, Newton iterations and residual norms "
+             "(including failed attempts and step cuts)",
+}
+
+
+def provenance(scene: dict, overrides=()) -> dict:
+    """What a run was: its scene file, the overrides, and the code that computed it."""
+    from .cache import provenance as code
+    return {"scene_file": scene.get("source"), "overrides": list(overrides), "code": code()}
+
+
+def _plastic_area_fraction(solver) -> float:
+    """Area fraction at yield, sum(w plastic) / sum(w), over the owned points of every rank."""
+    data = solver.quadrature_data()
+    local = np.array([float(np.sum(data["weight"] * data["plastic"])), float(np.sum(data["weight"]))])
+    total = solver.comm.allreduce(local, op=MPI.SUM)
+    return float(total[0] / total[1]) if total[1] > 0 else 0.0
+
+
+class StepObserver:
+    """Watches a solver through its log callback: after every converged step it adds a
+    ``load_displacement`` record (load factor; apex settlement = -u_y at the apex (0, H),
+    positive down; largest |u| over the displacement nodes), a field snapshot when fields
+    are written (``model.field_series``) and moves the progress bar. Collective: the
+    solver logs on every rank. Time of a step: the load factor; for a pile poured in
+    layers the layer index (at the end of each layer); for an experiment, 1 + the probe
+    factor."""
+
+    def __init__(self, say, layers: int | None = None, progress_bar=None):
+        self.say, self.layers, self.bar = say, layers, progress_bar
+        self.solver = self.series = self.apex = None
+        self.records, self.seen, self.layers_done = [], 0, 0
+
+    def attach(self, solver, height: float, series=None) -> None:
+        from .limit_load import point_displacement
+        self.solver, self.series = solver, series
+        self.apex = point_displacement(solver, (0.0, height), 1)
+
+    def log(self, line: str) -> None:
+        if self.bar is not None:
+            with self.bar.external_write_mode():
+                self.say(line)
+        else:
+            self.say(line)
+        s = self.solver
+        if s is None:
+            return
+        new, self.seen = s.steps[self.seen:], len(s.steps)
+        if not new or not new[-1].converged:
+            return
+        if new[-1].load == "main":
+            time, kind = s.reached_load_factor, "load_factor"
+        elif self.layers is not None:
+            if s.reached_probe_factor != 1.0:
+                return
+            self.layers_done += 1
+            time, kind = float(self.layers_done), "layer"
+        else:
+            time, kind = s.reached_load_factor + s.reached_probe_factor, "1 + probe_factor"
+        self.record(time, kind)
+
+    def finish(self) -> None:
+        """Record the final state when no step did (a stored state, a restored collapse
+        state); close the bar."""
+        s = self.solver
+        if self.layers is not None:
+            final, kind = float(self.layers_done), "layer"
+        elif s.reached_probe_factor:
+            final, kind = s.reached_load_factor + s.reached_probe_factor, "1 + probe_factor"
+        else:
+            final, kind = s.reached_load_factor, "load_factor"
+        if not self.records or self.records[-1].get(kind) != final:
+            self.record(final, kind)
+        if self.bar is not None:
+            self.bar.close()
+
+    def record(self, time: float, kind: str) -> None:
+        """The load-displacement record and field snapshot of the current converged state."""
+        s = self.solver
+        n = fc.num_owned_dofs(s.V)
+        local = s.u.x.array[:n].reshape(-1, 2)
+        largest = s.comm.allreduce(float(np.max(np.hypot(local[:, 0], local[:, 1]))) if len(local) else 0.0,
+                                   op=MPI.MAX)
+        self.records.append({kind: float(time), "apex_settlement": -self.apex(s), "max_displacement": largest})
+        if self.series is not None:
+            self.series.snapshot(time)
+        if self.bar is not None:
+            done = (self.layers_done / self.layers if self.layers else
+                    min(1.0, s.reached_load_factor / max(self.bar.target, 1e-300)))
+            self.bar.update(max(0.0, round(100.0 * done, 6) - self.bar.n))
+
+
+def progress_bar(enabled: bool, comm, target: float = 1.0):
+    """A tqdm bar (percent of the load, on stderr, rank 0) or None."""
+    if not enabled or comm.rank != 0:
+        return None
+    from tqdm import tqdm
+    bar = tqdm(total=100.0, unit="%", file=sys.stderr, leave=True, dynamic_ncols=True,
+               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f}% [{elapsed}<{remaining}]")
+    bar.target = target
+    return bar
+
+
 def _equilibrium(solver, half):
     """Vertical force balance of the final state: support reactions + every external
     force (gravity, probe, released reactions) = 0, relative to the weight."""
@@ -271,7 +443,7 @@ def _equilibrium(solver, half):
 
 
 def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
-              comm=MPI.COMM_WORLD, state_dir=None) -> dict:
+              comm=MPI.COMM_WORLD, state_dir=None, overrides=()) -> dict:
     """Mesh and solve a validated scene; write its outputs; return the summary.
 
     Only what the scene declares is built: no return map without ``plasticity`` (one
@@ -279,18 +451,24 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     experiment, no XDMF / stress_qp / wedge analysis unless ``outputs`` asks. An
     experiment (probe or basal segment) starts from the stored gravity state
     (``model.states``), computing and storing it once when missing. The summary has
-    ``converged`` False (and the last converged state is written) when a solve stopped."""
+    ``converged`` False (and the last converged state is written) when a solve stopped.
+    ``overrides`` (the ``--set`` texts the scene was loaded with) are recorded in the
+    summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it)."""
     if "domain" in scene:
         from .general_problem import run_general
-        return run_general(scene, out_dir, log=log, comm=comm)
+        return run_general(scene, out_dir, log=log, comm=comm, overrides=overrides)
     t_start = time.perf_counter()
-    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene)
+    out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
     problem = problem_from_scene(scene)  # validates everything before meshing
     start_scene = states.resolve_start_from(scene)
     experiment_declared = problem.probe is not None or problem.basal_segment is not None
     use_state = experiment_declared or start_scene is not None
     lines = []
-    say = _say_to(lines, log, comm)
+    layered = scene.get("construction", {}).get("mode") == "layers"
+    observer = StepObserver(_say_to(lines, log, comm), scene["construction"]["layers"] if layered else None,
+                            progress_bar(progress and not experiment_declared, comm,
+                                         scene["loading"].get("target", 1.0)))
+    say = observer.log
 
     t_mesh = time.perf_counter()
     msh = pile_msh_path(problem.mesh_spec) if comm.rank == 0 else None
@@ -300,7 +478,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
 
     probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
                               else (None, None))
-    layered = scene.get("construction", {}).get("mode") == "layers"
     construction = None
     if layered:   # the solver's second load factor ramps each new layer's weight
         problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
@@ -311,6 +488,9 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
                                  gravity=problem.gravity, probe=probe_load, construction=layered,
                                  filler_stiffness=scene["construction"]["filler_stiffness"] if layered else None)
     sizes = solver.mesh_sizes()
+    series = (FieldSeries(solver, problem.mesh_spec.half, problem.material.cohesion, problem.material.friction_deg)
+              if scene["outputs"]["fields"] else None)
+    observer.attach(solver, problem.height, series)
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
         f"effects {', '.join(problem.effects)}")
@@ -345,7 +525,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
         steps = problem.steps if problem.plastic else 1
         try:
-            solver.solve(steps, target=scene["loading"].get("target", 1.0), progress=progress)
+            solver.solve(steps, target=scene["loading"].get("target", 1.0))   # progress: the observer's bar
         except SolveFailed as exc:
             converged, failure = False, exc
             say(f"STOPPED: {exc}")
@@ -359,8 +539,10 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         experiment.pop("measure")
         experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
                            "failure": "not made: the gravity solve did not converge"})
+    observer.finish()
     equilibrium = _equilibrium(solver, problem.mesh_spec.half)
-    plastic_mean = float(solver._global_mean(solver.plastic_n))   # collective: every rank
+    point_fraction = float(solver._global_mean(solver.plastic_n))   # collective: every rank
+    area_fraction = _plastic_area_fraction(solver)                  # collective
     outputs = scene["outputs"]
     want_wedge = outputs["wedge"] and problem.plastic and experiment is None
     data = gather_quadrature_data(solver, problem.mesh_spec.half) if (outputs["stress_qp"] or want_wedge) else None
@@ -368,11 +550,10 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     if comm.rank == 0:
         if data is not None:
             _finite_or_raise("stress", data["stress"])
-            plastic_fraction = float(np.sum(data["weight"] * data["plastic"]) / np.sum(data["weight"]))
-        else:
-            plastic_fraction = plastic_mean
         summary = {
             "scene": scene["name"],
+            "provenance": provenance(scene, overrides),
+            "units": UNITS,
             "parameters": {k: v for k, v in scene.items() if k != "source"},
             "scene_file": scene.get("source"),
             "effects": list(problem.effects),
@@ -387,22 +568,26 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
                 "residual_stalled_at": failure.residual_stalled_at},
             "gravity_state": gravity_state,
             "steps": [vars(s) for s in solver.steps],
+            "load_displacement": observer.records,
             "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
             "timing_s": {**solver.timings.as_dict(), "meshing": t_mesh},
             "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms,
                      "return_map": problem.plastic, "half_domain": problem.mesh_spec.half},
             "mesh": sizes,
-            "plastic_fraction": plastic_fraction,
+            "plastic_area_fraction": area_fraction,
+            "plastic_point_fraction": point_fraction,
+            "plastic_fraction": area_fraction,
             "equilibrium": equilibrium,
             "versions": fc.versions(),
             "experiment": experiment,
-            "wedge": (_wedge_check(scene, data, converged) if want_wedge else
+            "wedge": (_explain_wedge(_wedge_check(scene, data, converged)) if want_wedge else
                       {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
         }
+        summary["fields"] = FIELD_MEANINGS
     arrays = None
     if comm.rank == 0 and outputs["stress_qp"]:
         arrays = {"stress_qp.npz": {k: data[k] for k in ("x", "stress", "plastic", "weight")}}
-    return write_run_folder(out_dir, comm, summary, lines, t_start, solver if outputs["fields"] else None, arrays)
+    return write_run_folder(out_dir, comm, summary, lines, t_start, series, arrays)
 
 
 def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_start: float,
@@ -410,8 +595,9 @@ def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_
     """Write a run's folder atomically: everything goes to a hidden temporary folder
     beside ``out_dir`` (``fields.xdmf`` of the solver ``fields_of`` if given, on every
     rank; ``arrays`` {file name: {name: array}} as .npz, ``summary.json`` and ``log.txt``
-    on rank 0), which is then renamed into place; on any error it is removed. Returns the
-    summary (on every rank), with ``files`` and ``timing_s.run_total`` filled in."""
+    on rank 0), which is then renamed into place; on any error it is removed. ``fields_of``
+    is a :class:`FieldSeries` or a solver (its final state). Returns the summary (on every
+    rank), with ``files``, ``timing_s.run_total`` and ``null_means`` filled in."""
     out_dir = pathlib.Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
@@ -421,9 +607,14 @@ def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_
     error = None
     try:
         if fields_of is not None:
-            write_fields(tmp / "fields.xdmf", fields_of)
+            if not isinstance(fields_of, FieldSeries):   # a solver: its final state only
+                series = FieldSeries(fields_of, False, fields_of.material.cohesion, fields_of.material.friction_deg)
+                series.snapshot(fields_of.reached_load_factor)
+                fields_of = series
+            fields_of.write(tmp / "fields.xdmf")
         if comm.rank == 0:
             summary["timing_s"]["run_total"] = time.perf_counter() - t_start
+            summary["null_means"] = _null_meanings(summary)
             for name, content in (arrays or {}).items():
                 np.savez(tmp / name, **content)
             summary["files"] = sorted([p.name for p in tmp.iterdir()] + ["log.txt", "summary.json"])
