@@ -149,3 +149,8 @@ def main(argv=None) -> int:
         if not summary["converged"]:
             print(f"error: {summary['failure']['message']}", file=sys.stderr)
     return 0 if summary["converged"] else 1
+
+
+def console() -> None:
+    """The ``sandpile`` console command (pyproject ``[project.scripts]``)."""
+    sys.exit(main())

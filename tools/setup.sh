@@ -8,7 +8,9 @@
 # 1. apt: Debian's FEniCSx stack (dolfinx 0.5.x), gmsh, off-screen rendering libraries.
 # 2. a venv at .venv/ made from /usr/bin/python3 with --system-site-packages
 #    (the pyenv python3 on PATH cannot see Debian's packages).
-# 3. pip packages, constrained by constraints.txt (numpy stays Debian's 1.24.2).
+# 3. the project itself, editable, with the pip packages of its extra (pyproject.toml:
+#    [test] or [report]), constrained by constraints.txt (numpy stays Debian's 1.24.2);
+#    this installs the console command .venv/bin/sandpile.
 # 4. refuse any dolfinx other than 0.5.x, with a clear message.
 set -euo pipefail
 target=${1:-test}
@@ -17,7 +19,7 @@ cd "$root"
 venv="$root/.venv"
 stamp_dir="$venv/.setup"
 
-apt_packages=(python3-dolfinx-real python3-gmsh python3-venv python3-pip
+apt_packages=(python3-dolfinx-real python3-gmsh python3-venv python3-pip python3-tqdm
               libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri openmpi-bin)
 if [ "$target" = report ]; then apt_packages+=(chromium libjs-mathjax); fi  # mathjax: offline equations in the book
 
@@ -51,27 +53,26 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 mkdir -p "$stamp_dir"
 
-pip_install() {  # name of stamp, then requirement file
-  local stamp="$stamp_dir/$1" req="$2"
-  local sum; sum=$(cat "$req" constraints.txt pyproject.toml | sha256sum | cut -c1-16)
+pip_install() {  # the extra of pyproject.toml to install (test or report)
+  local stamp="$stamp_dir/$1"
+  local sum; sum=$(cat constraints.txt pyproject.toml | sha256sum | cut -c1-16)
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sum" ]; then
     echo "setup: pip packages for $1 up to date"; return
   fi
-  echo "setup: pip install -r $req"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check -c constraints.txt -r "$req"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+  echo "setup: pip install -e .[$1]"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation -c constraints.txt -e ".[$1]"
   echo "$sum" > "$stamp"
 }
-pip_install test requirements/test.txt
+pip_install test
 if [ "$target" = report ]; then
-  pip_install report requirements/report.txt
+  pip_install report
   if [ ! -d "$venv/share/jupyter/kernels/sandpile" ]; then
     "$venv/bin/python" -m ipykernel install --sys-prefix --name sandpile --display-name "sandpile (.venv)" >/dev/null
   fi
 fi
 
 "$venv/bin/python" - <<'PY'
-import numpy, dolfinx, petsc4py, gmsh
+import numpy, dolfinx, petsc4py, gmsh, tqdm
 assert numpy.__version__ == "1.24.2", f"numpy {numpy.__version__} in the venv; Debian's 1.24.2 is required"
 print(f"setup: ok (dolfinx {dolfinx.__version__}, numpy {numpy.__version__}, gmsh {gmsh.__version__})")
 PY
