@@ -50,6 +50,7 @@ def _parser():
     run.add_argument("--quiet", action="store_true", help="no per-step log and no progress bar")
     keys = sub.add_parser("keys", help="list every scene key with its type, default and meaning")
     keys.add_argument("section", nargs="?", default=None)
+    keys.add_argument("--markdown", action="store_true", help="as the Markdown table of README's key reference")
     point = sub.add_parser("point", help="material-point driver: stresses along a strain path")
     for name in ("E", "nu", "c", "phi", "psi"):
         point.add_argument(f"--{name}", type=float, required=True)
@@ -93,7 +94,7 @@ def main(argv=None) -> int:
         return 0
     if args.command == "keys":
         try:
-            print(key_reference_text(args.section))
+            print(key_reference_text(args.section, markdown=args.markdown))
         except SceneError as exc:
             return _fail(str(exc))
         return 0

@@ -329,7 +329,8 @@ def _coerce(key: str, value, kind):
             raise SceneError(f"{key} = {value!r}: must be a finite number")
         return value
     if kind is bool and not isinstance(value, bool):
-        raise SceneError(f"{key} = {value!r}: expected true or false (lower case, unquoted)")
+        raise SceneError(f"{key} = {value!r}: wrong type {type(value).__name__}, expected bool: write true or "
+                         "false (lower case, unquoted)")
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
         raise SceneError(f"{key} = {value!r}: wrong type {type(value).__name__}, expected {kind.__name__}")
     return value

@@ -103,6 +103,13 @@ CASES = [
     ("continuation-mode", "below-repose", ["solver.viscous_continuation=sometimes"],
      ("solver.viscous_continuation", "on-failure, always or never")),
     ("stall-negative", "below-repose", ["solver.stall_iterations=-1"], ("solver.stall_iterations",)),
+    ("typo-key-did-you-mean", "below-repose", ["material.frictoin_deg=30"],
+     ("material.frictoin_deg", "did you mean 'friction_deg'")),
+    ("typo-section-did-you-mean", "below-repose", ["materal.E=1"], ("'materal'", "did you mean 'material'")),
+    ("bool-word", "below-repose", ["outputs.fields=yes"], ("outputs.fields", "true or false")),
+    ("refine-zero", "below-repose", ["mesh.refine=0"], ("mesh.refine",)),
+    ("refine-absurd", "below-repose", ["mesh.refine=50"], ("mesh.refine", "absurdly small")),
+    ("check-bad-input", "below-repose", ["material.E=-1", "--check"], ("material.E", "positive")),
     ("missing-scene-file", "{tmp}/nope.toml", [], ("nope.toml", "not found")),
     ("unknown-scene-name", "no-such-scene", [], ("unknown scene", "no-such-scene", "at-repose")),
     ("malformed-toml", "{tmp}/malformed.toml", [], ("malformed.toml", "malformed TOML")),
@@ -123,7 +130,7 @@ def test_run_refuses_bad_input(tmp_path, scene, overrides, fragments):
     out = tmp_path / "out"
     args = ["run", scene.replace("{tmp}", str(tmp_path))]
     for o in overrides:
-        args += ["--set", o]
+        args += [o] if o.startswith("--") else ["--set", o]
     proc = run_cli(*args, "--out", out)
     assert_refused(proc, fragments, out)
 
@@ -398,3 +405,58 @@ def test_solver_continuation_keys_reach_the_newton_settings():
         "solver.stall_iterations=25"])).newton
     assert (chosen.viscous_continuation, chosen.dilatancy_continuation, chosen.stall_iterations) == \
         ("never", "always", 25)
+
+
+def test_file_typo_gets_did_you_mean(tmp_path):
+    path = tmp_path / "typo.toml"
+    path.write_text("[material]\nfrictoin_deg = 30.0\n")
+    with pytest.raises(SceneError, match="did you mean 'friction_deg'"):
+        load_scene(str(path))
+
+
+@pytest.mark.parametrize("word, value", [("true", True), ("false", False), ("True", True), ("FALSE", False)])
+def test_set_booleans_accept_true_and_false(word, value):
+    assert load_scene("below-repose", [f"outputs.fields={word}"])["outputs"]["fields"] is value
+
+
+def test_mesh_refine_divides_every_size_and_keeps_the_scene_consistent():
+    """refine = 2 halves size, apex_size and surface_size (not the grading length); the
+    three-key way of refining (only mesh.size) was refused, refine is not."""
+    from model.pile_problem import problem_from_scene
+    from model.scene import mesh_sizes
+
+    base = load_scene("below-repose")
+    fine = load_scene("below-repose", ["mesh.refine=2"])
+    spec, fine_spec = problem_from_scene(base).mesh_spec, problem_from_scene(fine).mesh_spec
+    assert (fine_spec.size, fine_spec.apex_size, fine_spec.surface_size) == (0.015, 0.0025, 0.0075)
+    assert fine_spec.grading_length == spec.grading_length == 0.4
+    assert mesh_sizes(fine)["size"] == base["mesh"]["size"] / 2
+    with pytest.raises(SceneError, match="mesh.surface_size"):
+        load_scene("below-repose", ["mesh.size=0.014"])
+    # a resolved scene validates again to itself (refine is applied once, when meshing)
+    again = validate({k: v for k, v in fine.items() if k != "source"})
+    assert again["mesh"] == fine["mesh"]
+
+
+def test_mesh_refine_multiplies_the_cell_count(tmp_path):
+    """Halving every size of a 2D mesh gives about 4x the triangles (area / h^2)."""
+    from meshes.pile import pile_msh_path
+    from model import fem_compat as fc
+    from model.pile_problem import problem_from_scene
+
+    counts = []
+    for refine in ("0.25", "0.5"):
+        spec = problem_from_scene(load_scene("below-repose", [f"mesh.refine={refine}"])).mesh_spec
+        domain, _, _ = fc.mesh_from_msh(pile_msh_path(spec, tmp_path))
+        counts.append(fc.num_owned_cells(domain))
+    assert 3.0 < counts[1] / counts[0] < 5.0, counts
+
+
+def test_run_check_validates_without_computing(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "model", "run", "below-repose", "--check", "--set", "mesh.refine=2"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                          env={**__import__("os").environ, "PYTHONPATH": str(REPO)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("ok:") and "below-repose+mesh.refine=2" in proc.stdout
+    assert proc.stderr == ""
+    assert not (tmp_path / "results").exists()
