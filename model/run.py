@@ -48,7 +48,6 @@ from .scene import SceneError
 from .field_series import FieldSeries
 from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 
-REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
 #: Newton iterations per probe increment (a held increment takes about 10)
@@ -413,16 +412,15 @@ class StepObserver:
         if self.bar is not None:
             done = (self.layers_done / self.layers if self.layers else
                     min(1.0, s.reached_load_factor / max(self.bar.target, 1e-300)))
-            self.bar.update(max(0.0, round(100.0 * done, 6) - self.bar.n))
+            self.bar.update(max(0, int(round(100.0 * done)) - self.bar.n))
 
 
 def progress_bar(enabled: bool, comm, target: float = 1.0):
-    """A tqdm bar (percent of the load, on stderr, rank 0) or None."""
+    """A tqdm bar (whole percent of the load, on stderr, rank 0) or None."""
     if not enabled or comm.rank != 0:
         return None
     from tqdm import tqdm
-    bar = tqdm(total=100.0, unit="%", file=sys.stderr, leave=True, dynamic_ncols=True,
-               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f}% [{elapsed}<{remaining}]")
+    bar = tqdm(total=100, unit="%", file=sys.stderr, leave=True, dynamic_ncols=True)
     bar.target = target
     return bar
 

@@ -155,11 +155,11 @@ def test_xdmf_displacement_is_mirror_symmetric_and_grows_with_the_load(below, fi
     settlements = []
     for t in times:
         grid = grids[t]
-        apex = grid.FindPoint(0.0, H, 0.0)
+        apex = grid.FindPoint((0.0, H, 0.0))
         u = arrays(grid.GetPointData())["displacement"]
         settlements.append(-u[apex, 1])
         points = vtk_to_numpy(grid.GetPoints().GetData())
-        mirror = np.array([grid.FindPoint(-x, y, 0.0) for x, y, _ in points[::11]])
+        mirror = np.array([grid.FindPoint((-x, y, 0.0)) for x, y, _ in points[::11]])
         assert np.allclose(u[mirror, 0], -u[::11, 0], atol=1e-14) and np.allclose(u[mirror, 1], u[::11, 1], atol=1e-14)
     # c = 0 under gravity alone: homogeneous of degree 1, settlement proportional to the load
     ratios = np.array(settlements) / np.array(times)
@@ -266,12 +266,12 @@ def test_progress_bar_leaves_the_log_lines_intact_on_a_terminal(tmp_path):
     status, text = _cli(["run", "below-repose", *COARSEST, "--out", str(tmp_path / "out")], tmp_path,
                         {"SANDPILE_CACHE_DIR": str(tmp_path / "cache")}, tty=True)
     assert status == 0, text
-    assert "100/100%" in text                     # the bar reached the end
+    assert "100/100" in text                      # the bar reached the end
     lines = [segment for line in text.split("\n") for segment in line.split("\r")]
     steps = [seg.strip() for seg in lines if seg.strip().startswith("step ")]
     assert len(steps) == 3
     for line in steps:   # every step line whole: no bar drawn into it
-        assert "%|" not in line and line.split()[-2:] [0] == "qp", line
+        assert "%" not in line and line.split()[-2] == "qp", line
 
 
 def test_user_cache_dir_rules(monkeypatch, tmp_path):

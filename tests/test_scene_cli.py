@@ -105,10 +105,6 @@ CASES = [
     ("stall-negative", "below-repose", ["solver.stall_iterations=-1"], ("solver.stall_iterations",)),
     ("typo-key-did-you-mean", "below-repose", ["material.frictoin_deg=30"],
      ("material.frictoin_deg", "did you mean 'friction_deg'")),
-    ("typo-section-did-you-mean", "below-repose", ["materal.E=1"], ("'materal'", "did you mean 'material'")),
-    ("bool-word", "below-repose", ["outputs.fields=yes"], ("outputs.fields", "true or false")),
-    ("refine-zero", "below-repose", ["mesh.refine=0"], ("mesh.refine",)),
-    ("refine-absurd", "below-repose", ["mesh.refine=50"], ("mesh.refine", "absurdly small")),
     ("check-bad-input", "below-repose", ["material.E=-1", "--check"], ("material.E", "positive")),
     ("missing-scene-file", "{tmp}/nope.toml", [], ("nope.toml", "not found")),
     ("unknown-scene-name", "no-such-scene", [], ("unknown scene", "no-such-scene", "at-repose")),
@@ -405,6 +401,18 @@ def test_solver_continuation_keys_reach_the_newton_settings():
         "solver.stall_iterations=25"])).newton
     assert (chosen.viscous_continuation, chosen.dilatancy_continuation, chosen.stall_iterations) == \
         ("never", "always", 25)
+
+
+@pytest.mark.parametrize("overrides, fragments", [
+    (["materal.E=1"], ("'materal'", "did you mean 'material'")),
+    (["outputs.fields=yes"], ("outputs.fields", "true or false")),
+    (["mesh.refine=0"], ("mesh.refine",)),
+    (["mesh.refine=50"], ("mesh.refine", "absurdly small")),
+])
+def test_scene_errors_name_the_problem(overrides, fragments):
+    with pytest.raises(SceneError) as info:
+        load_scene("below-repose", overrides)
+    assert all(f in str(info.value) for f in fragments), str(info.value)
 
 
 def test_file_typo_gets_did_you_mean(tmp_path):
