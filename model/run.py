@@ -320,9 +320,10 @@ FIELD_MEANINGS = {
     "plastic_point_fraction": "fraction of the quadrature points at yield (unweighted; the log's 'plastic qp')",
     "plastic_fraction": "the same number as plastic_area_fraction (kept for existing readers)",
     "parameters": "the resolved scene: every key, defaults filled in, overrides applied",
-    "load_displacement": "one record per converged step: load_factor (or layer, or 1 + probe_factor), "
-                         "apex_settlement (-u_y at the apex, positive down) and max_displacement (largest |u| "
-                         "over the displacement nodes)",
+    "load_displacement": "one record per converged step (the times of fields.xdmf): load_factor, or layer "
+                         "(a pile poured in layers, time = layer), or probe_factor (an experiment after gravity, "
+                         "time = 1 + probe_factor); apex_settlement = -u_y at the apex (0, H) of the finished "
+                         "pile, positive down; max_displacement = the largest |u| over the displacement nodes",
     "steps": "every attempted load step: load factor aimed at, Newton iterations and residual norms "
              "(including failed attempts and step cuts)",
 }
@@ -347,9 +348,10 @@ class StepObserver:
     ``load_displacement`` record (load factor; apex settlement = -u_y at the apex (0, H),
     positive down; largest |u| over the displacement nodes), a field snapshot when fields
     are written (``model.field_series``) and moves the progress bar. Collective: the
-    solver logs on every rank. Time of a step: the load factor; for a pile poured in
-    layers the layer index (at the end of each layer); for an experiment, 1 + the probe
-    factor."""
+    solver logs on every rank. Time of a step (and its record key): the load factor
+    (``load_factor``); for a pile poured in layers the layer index at the end of each
+    layer (``layer``); for an experiment after gravity, 1 + the probe factor
+    (``probe_factor``)."""
 
     def __init__(self, say, layers: int | None = None, progress_bar=None):
         self.say, self.layers, self.bar = say, layers, progress_bar
@@ -374,39 +376,42 @@ class StepObserver:
         if not new or not new[-1].converged:
             return
         if new[-1].load == "main":
-            time, kind = s.reached_load_factor, "load_factor"
+            self.record()
         elif self.layers is not None:
             if s.reached_probe_factor != 1.0:
                 return
             self.layers_done += 1
-            time, kind = float(self.layers_done), "layer"
+            self.record()
         else:
-            time, kind = s.reached_load_factor + s.reached_probe_factor, "1 + probe_factor"
-        self.record(time, kind)
+            self.record()
+
+    def _where(self):
+        """(time, record key, value) of the current converged state."""
+        s = self.solver
+        if self.layers is not None:
+            return float(self.layers_done), "layer", self.layers_done
+        if s.reached_probe_factor:
+            return s.reached_load_factor + s.reached_probe_factor, "probe_factor", float(s.reached_probe_factor)
+        return float(s.reached_load_factor), "load_factor", float(s.reached_load_factor)
 
     def finish(self) -> None:
         """Record the final state when no step did (a stored state, a restored collapse
         state); close the bar."""
-        s = self.solver
-        if self.layers is not None:
-            final, kind = float(self.layers_done), "layer"
-        elif s.reached_probe_factor:
-            final, kind = s.reached_load_factor + s.reached_probe_factor, "1 + probe_factor"
-        else:
-            final, kind = s.reached_load_factor, "load_factor"
-        if not self.records or self.records[-1].get(kind) != final:
-            self.record(final, kind)
+        _, kind, value = self._where()
+        if not self.records or self.records[-1].get(kind) != value:
+            self.record()
         if self.bar is not None:
             self.bar.close()
 
-    def record(self, time: float, kind: str) -> None:
+    def record(self) -> None:
         """The load-displacement record and field snapshot of the current converged state."""
         s = self.solver
+        time, kind, value = self._where()
         n = fc.num_owned_dofs(s.V)
         local = s.u.x.array[:n].reshape(-1, 2)
         largest = s.comm.allreduce(float(np.max(np.hypot(local[:, 0], local[:, 1]))) if len(local) else 0.0,
                                    op=MPI.MAX)
-        self.records.append({kind: float(time), "apex_settlement": -self.apex(s), "max_displacement": largest})
+        self.records.append({kind: value, "apex_settlement": -self.apex(s), "max_displacement": largest})
         if self.series is not None:
             self.series.snapshot(time)
         if self.bar is not None:
@@ -498,6 +503,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     stored = states.load(key, comm, state_dir) if use_state else None
     if stored is not None:
         solver.load_state(stored)
+        observer.record()   # the stored gravity state: the first record and snapshot
         gravity_state = {"source": "stored", "key": key,
                          "from_scene": (start_scene or scene)["name"]}
         say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")

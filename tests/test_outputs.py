@@ -301,3 +301,17 @@ def test_default_out_dir_names_the_overrides(tmp_path, monkeypatch):
     long = default_out_dir(scene, [f"probe.x={i / 7}" for i in range(10)]).name
     assert long.startswith("at-repose+") and len(long) == len("at-repose+") + 10
     assert default_out_dir(scene, ["domain.msh=a/b.msh"]).name == "at-repose+domain.msh=a_b.msh"
+
+
+def test_xdmf_time_of_a_pile_poured_in_layers_is_the_layer_index(run_scene_coarse):
+    run = run_scene_coarse("below-repose", 'effects=["gravity", "plasticity", "construction"]',
+                           "construction.mode=layers", "construction.layers=3", "construction.steps_per_layer=1",
+                           "outputs.wedge=false")
+    times, grids, messages = read_xdmf(run.folder / "fields.xdmf")
+    assert times == [1.0, 2.0, 3.0] and messages.strip() == ""
+    assert [r["layer"] for r in run.summary["load_displacement"]] == [1, 2, 3]
+    # the last layer's grid is the finished pile's final state: the cell stresses of stress_qp
+    cell = arrays(grids[3.0].GetCellData())
+    total = _cell_areas(grids[3.0]) @ cell["syy"]
+    qp = run.qp
+    assert total == pytest.approx(np.sum(qp["weight"] * qp["stress"][:, 1]), rel=1e-10)
