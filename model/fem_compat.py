@@ -10,8 +10,9 @@ dolfinx means editing this one file. The 0.5 specifics used (see ../shared/PLATF
   not by ``Function.interpolate``;
 * ``gmshio.model_to_mesh(model, comm, rank, gdim)`` (``read_from_msh`` is broken in
   Debian's 0.5.2, so .msh files are opened with gmsh and converted from the model);
-* ``fem.petsc`` assembly with ``apply_lifting``/``set_bc``; ``XDMFFile`` output needs
-  degree-1 (or DG0) functions on a degree-1 mesh.
+* ``fem.petsc`` assembly with ``apply_lifting``/``set_bc``; field output evaluates
+  compiled expressions at the cell vertices (``cell_vertex_evaluator``; the XDMF file is
+  written by ``model/field_series.py`` without dolfinx's XDMFFile).
 """
 from __future__ import annotations
 
@@ -24,7 +25,6 @@ import dolfinx.fem.petsc as fem_petsc
 import numpy as np
 import ufl
 from dolfinx import fem, mesh as dmesh
-from dolfinx.io import XDMFFile
 from dolfinx.io import gmshio
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -249,26 +249,6 @@ def update_ghosts(function) -> None:
 
 
 # ------------------------------------------------------------------------------- io
-def write_xdmf(path: pathlib.Path, domain, functions, comm) -> None:
-    """Write degree-1 / DG0 functions with their mesh to XDMF (+ .h5) for ParaView."""
-    with XDMFFile(comm, str(path), "w") as xdmf:
-        xdmf.write_mesh(domain)
-        for function in functions:
-            xdmf.write_function(function)
-
-
-def interpolate_to(function, space_family: tuple):
-    """Interpolate a Function into ("Lagrange", 1) vector or ("DG", 0) space for output."""
-    V = function.function_space
-    if V.num_sub_spaces:
-        target = fem.VectorFunctionSpace(V.mesh, space_family)
-    else:
-        target = fem.FunctionSpace(V.mesh, space_family)
-    out = fem.Function(target, name=function.name)
-    out.interpolate(function)
-    return out
-
-
 def cell_vertex_evaluator(domain, function):
     """A function of no argument returning (x, u): the coordinates (owned cells, 3, 2) of
     the vertices of this rank's owned triangles and the values (owned cells, 3, 2) of the
@@ -283,24 +263,6 @@ def cell_vertex_evaluator(domain, function):
         u = eval_expression(u_expr, cells).reshape(len(cells), 3, 2)
         return x, u
     return evaluate
-
-
-def dg0_function(domain, values_per_cell: np.ndarray, name: str, shape=None):
-    """A DG0 function (scalar, or vector/tensor of ``shape``) from owned-cell values."""
-    if shape is None:
-        space = fem.FunctionSpace(domain, ("DG", 0))
-        bs = 1
-    else:
-        space = fem.VectorFunctionSpace(domain, ("DG", 0), dim=int(np.prod(shape)))
-        bs = int(np.prod(shape))
-    out = fem.Function(space, name=name)
-    n_owned = num_owned_cells(domain)
-    cells = np.arange(n_owned, dtype=np.int32)
-    dofs = space.dofmap.list.array.reshape(num_local_cells(domain), -1)[:n_owned, 0]
-    out.x.array.reshape(-1, bs)[dofs] = values_per_cell.reshape(n_owned, bs)
-    out.x.scatter_forward()
-    del cells
-    return out
 
 
 def new_function(V, name=None):

@@ -203,8 +203,6 @@ def test_summary_units_and_every_null_explained(below):
 
 def test_summary_provenance(run_scene_coarse):
     from model.cache import code_version
-    from model.run import run_scene
-    from model.scene import load_scene
 
     s = run_scene_coarse("below-repose").summary
     code = s["provenance"]["code"]
@@ -216,7 +214,6 @@ def test_summary_provenance(run_scene_coarse):
         assert code["git"]["commit"] is None and code["git"]["why"]
     assert s["provenance"]["scene_file"] == s["scene_file"].replace("\\", "/")
     assert s["parameters"]["mesh"]["refine"] == 1.0
-    del run_scene, load_scene
 
 
 # ------------------------------------------------------------------ where files go
