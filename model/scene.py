@@ -265,7 +265,7 @@ def key_reference(section: str | None = None) -> list[dict]:
             else:
                 default = "-"
             rows.append({"key": dotted, "type": kind.__name__, "default": default, "allowed": requirement,
-                         "meaning": MEANINGS[dotted]})
+                         "meaning": MEANINGS.get(dotted, "(no meaning recorded: add it to MEANINGS)")})
     for dotted, (kind, default, meaning) in FREE_MEANINGS.items():
         if section in (None, dotted.split(".")[0]):
             rows.append({"key": dotted, "type": kind, "default": default, "allowed": "-", "meaning": meaning})

@@ -64,6 +64,9 @@ def test_keys_lists_every_schema_key_with_type_default_and_meaning():
                 shown = ("true" if default else "false") if isinstance(default, bool) else (
                     f'"{default}"' if isinstance(default, str) else repr(default))
                 assert line.split()[2] == shown, line
+    from model.scene import MEANINGS
+    missing = [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if f"{s}.{k}" not in MEANINGS]
+    assert missing == [], f"scene keys without a meaning in model.scene.MEANINGS: {missing}"
     assert all(row["meaning"] for row in key_reference())
 
 
