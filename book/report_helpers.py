@@ -207,9 +207,8 @@ def glue_figure(name: str, fig) -> None:
 
 # ------------------------------------------------------------------ fields on the mesh
 def _quiet_vtk():
-    """Context: silence VTK's warnings while reading fields.xdmf. The XDMF holds the
-    4-component stress tagged as a 'Vector' attribute, which VTK refuses as its active
-    vectors (a harmless warning; this module reads the stress from stress_qp.npz)."""
+    """Context: silence VTK's warnings while reading fields.xdmf (the file is written so
+    that VTK has none; a reader of an older run folder may still warn)."""
     import vtk
 
     @contextlib.contextmanager
@@ -224,42 +223,28 @@ def _quiet_vtk():
 
 
 def pile_grid(folder):
-    """The whole pile as a pyvista grid with cell data for plotting.
+    """The whole pile at the run's last time value as a pyvista grid with cell data for
+    plotting, read from the run's fields.xdmf (the whole pile, mirrored by the model when
+    the half was computed; see model/field_series.py).
 
-    Mesh and the cell fields ``plastic`` (fraction of the cell's quadrature points at
-    yield) and ``eps_p`` (equivalent plastic strain) come from the run's fields.xdmf; the
-    stresses are the quadrature-weighted cell means of stress_qp.npz (the XDMF stores the
-    DG0 stress as point data), converted to the paper frame by wedge_theory.fe_to_paper and
-    divided by rho g H: ``s_rr``, ``s_rz``, ``s_zz`` (compression positive) and ``mc``, the
-    mobilised in-plane Mohr-Coulomb ratio m / sin(phi) (1 at yield). A half-pile run is
-    mirrored about x = 0 (the paper-frame components are the same on both flanks).
-    Lengths in H."""
+    Cell fields: ``plastic`` (area fraction of the cell at yield), ``eps_p`` (equivalent
+    plastic strain), and the cell-averaged stresses converted to the paper frame by
+    wedge_theory.fe_to_paper and divided by rho g H: ``s_rr``, ``s_rz``, ``s_zz``
+    (compression positive) and ``mc``, the mobilised in-plane Mohr-Coulomb ratio
+    m / sin(phi) (1 at yield). Lengths in H."""
     import pyvista as pv
     folder = pathlib.Path(folder)
     s = summary(folder)
     p = s["parameters"]
     H, gamma = p["geometry"]["height"], p["loading"]["unit_weight"]
     with _quiet_vtk():
-        blocks = pv.read(folder / "fields.xdmf")
-    names = [blocks.get_block_name(i) for i in range(blocks.n_blocks)]
-    grid = blocks[names.index("plastic")].copy()
-    grid.cell_data["eps_p"] = np.asarray(blocks[names.index("equivalent_plastic_strain")].cell_data[
-        "equivalent_plastic_strain"])
-    grid.point_data.clear()
-    half = grid.bounds[0] >= -1e-12 * H
-    with np.load(folder / "stress_qp.npz") as d:
-        x, stress, weight = d["x"], d["stress"], d["weight"]
-    if half:  # the npz holds the mirrored copy too: keep the computed half
-        keep = x[:, 0] >= 0.0
-        x, stress, weight = x[keep], stress[keep], weight[keep]
-    pts = np.column_stack([x, np.zeros(len(x))])
-    cells = np.asarray(grid.find_containing_cell(pts))
-    if np.any(cells < 0):
-        cells[cells < 0] = np.asarray(grid.find_closest_cell(pts[cells < 0]))
-    n = grid.n_cells
-    wsum = np.bincount(cells, weights=weight, minlength=n)
-    mean = np.stack([np.bincount(cells, weights=weight * stress[:, k], minlength=n) for k in range(4)], 1)
-    mean /= np.where(wsum > 0, wsum, 1.0)[:, None]
+        reader = pv.get_reader(folder / "fields.xdmf")
+        reader.set_active_time_value(reader.time_values[-1])
+        source = reader.read()
+    grid = pv.UnstructuredGrid(source.cells, source.celltypes, np.asarray(source.points).copy())
+    grid.cell_data["plastic"] = np.asarray(source.cell_data["plastic_area_fraction"])
+    grid.cell_data["eps_p"] = np.asarray(source.cell_data["equivalent_plastic_strain"])
+    mean = np.column_stack([np.asarray(source.cell_data[k]) for k in ("sxx", "syy", "szz", "sxy")])
     centres = np.asarray(grid.cell_centers().points)
     _, _, s_paper = wt.fe_to_paper(centres[:, 0], centres[:, 1], mean, H)
     s_paper = s_paper / (gamma * H)
@@ -268,8 +253,6 @@ def pile_grid(folder):
     grid.cell_data["mc"] = np.nan_to_num(wt.mohr_coulomb_ratio(s_paper, p["material"]["friction_deg"]),
                                          nan=0.0, posinf=0.0)
     grid.points[:] = grid.points / H
-    if half:
-        grid = grid.merge(grid.reflect((1.0, 0.0, 0.0), point=(0.0, 0.0, 0.0)))
     grid.field_data["slope_deg"] = [p["geometry"]["slope_deg"]]
     grid.field_data["friction_deg"] = [p["material"]["friction_deg"]]
     return grid

@@ -51,7 +51,7 @@ def test_outputs_not_asked_for_are_not_written(tmp_path):
     everything, _ = _run("below-repose", [], tmp_path, "all")
     nothing, out = _run("below-repose", ["outputs.fields=false", "outputs.stress_qp=false",
                                          "outputs.wedge=false"], tmp_path, "none")
-    assert {"fields.xdmf", "fields.h5", "stress_qp.npz"} <= set(everything["files"])
+    assert {"fields.xdmf", "fields.bin", "stress_qp.npz"} <= set(everything["files"])
     assert sorted(p.name for p in out.iterdir()) == ["log.txt", "summary.json"] == nothing["files"]
     assert "skipped" in nothing["wedge"] and "opening_angle_deg" not in nothing["wedge"]
     # the same solve either way

@@ -162,8 +162,9 @@ def test_summary_and_fields(run_scene_coarse):
         assert {"load_factor", "iterations", "residual_norms"} <= set(step)
     xdmf = ET.parse(run.folder / "fields.xdmf")
     names = {a.get("Name") for a in xdmf.iter("Attribute")}
-    assert names >= {"displacement", "stress", "plastic", "equivalent_plastic_strain"}
-    assert (run.folder / "fields.h5").stat().st_size > 0
+    assert names >= {"displacement", "sxx", "syy", "szz", "sxy", "plastic_area_fraction",
+                     "equivalent_plastic_strain"}
+    assert (run.folder / "fields.bin").stat().st_size > 0
     assert not [p for p in run.folder.parent.iterdir() if p.name.startswith(".")]
 
 
