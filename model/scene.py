@@ -231,7 +231,7 @@ FREE_MEANINGS = {
 #: defaults that are filled in by the checks of their section (not in DEFAULTS)
 SECTION_DEFAULTS = {"probe.radius": 0.02, "probe.direction_deg": 90.0, "probe.steps": 4,
                     "basal_segment.direction": "vertical", "basal_segment.steps": 8,
-                    "construction.layers": 5, "construction.steps_per_layer": 2,
+                    "construction.mode": "switch-on", "construction.layers": 5, "construction.steps_per_layer": 2,
                     "construction.filler_stiffness": 1e-4, "loading.mode": "steps",
                     "loading.collapse_load": "gravity", "loading.collapse_rtol": 1e-2,
                     "loading.initial_factor": 1.0, "loading.target": 1.0}
