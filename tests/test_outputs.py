@@ -312,3 +312,34 @@ def test_xdmf_time_of_a_pile_poured_in_layers_is_the_layer_index(run_scene_coars
     total = _cell_areas(grids[3.0]) @ cell["syy"]
     qp = run.qp
     assert total == pytest.approx(np.sum(qp["weight"] * qp["stress"][:, 1]), rel=1e-10)
+
+
+def test_xdmf_of_two_ranks_is_the_xdmf_of_one(below, fields, tmp_path):
+    """The snapshots are gathered from every rank: a 2-rank run writes the same whole-pile
+    fields (matched by cell centroid) as the 1-rank run."""
+    from conftest import COARSE
+    env = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1", "OMP_NUM_THREADS": "1",
+           "SANDPILE_CACHE_DIR": str(tmp_path / "cache")}
+    sets = sum((["--set", s] for s in COARSE), [])
+    proc = subprocess.run(["mpirun", "-n", "2", sys.executable, "-m", "model", "run", "below-repose", *sets,
+                           "--out", str(tmp_path / "r2"), "--quiet"], cwd=REPO, capture_output=True, text=True,
+                          timeout=600, env={**os.environ, "PYTHONPATH": str(REPO), **env})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    times2, grids2, messages = read_xdmf(tmp_path / "r2" / "fields.xdmf")
+    times1, grids1, _ = fields
+    assert times2 == pytest.approx(times1) and messages.strip() == ""
+
+    def by_centroid(grid):
+        centres = vtk.vtkCellCenters()
+        centres.SetInputData(grid)
+        centres.Update()
+        c = vtk_to_numpy(centres.GetOutput().GetPoints().GetData())[:, :2]
+        order = np.lexsort((c[:, 1].round(10), c[:, 0].round(10)))
+        return c[order], {k: v[order] for k, v in arrays(grid.GetCellData()).items()}
+    c1, one = by_centroid(grids1[times1[-1]])
+    c2, two = by_centroid(grids2[times2[-1]])
+    assert np.allclose(c1, c2, atol=1e-12)
+    scale = np.abs(one["syy"]).max()
+    for name in ("sxx", "syy", "szz", "sxy", "q"):
+        assert np.allclose(one[name], two[name], atol=1e-8 * scale), name
