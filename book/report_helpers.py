@@ -672,57 +672,79 @@ def wedge_depth_table(rows):
 #: the near-apex depth window (z / H) of chapters 3-5
 NEAR_APEX_WINDOW = (0.02, 0.05)
 #: the surface zone "thins" when its opening in the deepest resolved window is below this
-#: share of its near-apex opening
+#: share of its opening in the shallowest resolved one
 THIN_SHARE = 0.5
 #: global equilibrium: |base reaction / weight - 1| below this
 EQUILIBRIUM_TOL = 1e-8
 
 
+def window_text(row) -> str:
+    """'0.02–0.05 H' for a wedge_by_depth row."""
+    return f"{row['depth_window'][0]:g}–{row['depth_window'][1]:g} H"
+
+
 def pile_findings(folder, rows) -> tuple[list, dict]:
     """Findings of one gravity pile (chapters 3 and 4) from its run folder and its
-    ``model.wedge_analysis.wedge_by_depth`` rows: is there a plastic sector attached to the
-    surface near the apex (NEAR_APEX_WINDOW), does it thin with depth (THIN_SHARE), is
-    there a plastic zone on the axis in the deepest resolved window, is the base pressure
-    under the apex below the column weight, and is global equilibrium met
+    ``model.wedge_analysis.wedge_by_depth`` rows, using only the RESOLVED depth windows:
+    C2 (a plastic sector attached to the free surface in every resolved window), does
+    the surface sector thin with depth (THIN_SHARE, shallowest against deepest resolved
+    window), is there a plastic zone attached to the axis in some resolved window, is the
+    base pressure under the apex below the column weight, and is global equilibrium met
     (EQUILIBRIUM_TOL). Returns (findings, texts): ``texts`` are the sentences the page
     glues, chosen from the same numbers."""
     s = summary(folder)
-    near = next(r for r in rows if tuple(r["depth_window"]) == NEAR_APEX_WINDOW)
-    resolved = [r for r in rows if r["resolved"] and r["depth_window"][0] >= NEAR_APEX_WINDOW[0]]
-    deep = resolved[-1] if resolved else None
-    open_near = near["opening_angle_deg"] if near["exists"] else 0.0
-    open_deep = (deep["opening_angle_deg"] or 0.0) if deep else float("nan")
-    win = lambda r: f"{r['depth_window'][0]:g}–{r['depth_window'][1]:g} H"
-    thins = None if deep is None or not near["exists"] else bool(open_deep < THIN_SHARE * open_near)
-    axis = None if deep is None else bool(deep["axis_zone_deg"] > 0)
+    resolved = [r for r in rows if r["resolved"]]
+    first, deep = (resolved[0], resolved[-1]) if resolved else (None, None)
+    opening = lambda r: (r["opening_angle_deg"] or 0.0) if r["exists"] else 0.0
+    with_sector = [r for r in resolved if r["exists"]]
+    everywhere = None if not resolved else len(with_sector) == len(resolved)
+    thins = None if first is None or not first["exists"] or first is deep else bool(
+        opening(deep) < THIN_SHARE * opening(first))
+    axis_rows = [r for r in resolved if r["axis_zone_deg"] > 0]
+    axis = None if not resolved else bool(axis_rows)
+    widest_axis = max(axis_rows, key=lambda r: r["axis_zone_deg"]) if axis_rows else None
     base = base_summary(folder)
     eq = s["equilibrium"]["relative_error"]
+    flow = s["parameters"]["material"]
+    flow_text = "ψ = φ" if flow["dilatancy_deg"] == flow["friction_deg"] else f"ψ = {flow['dilatancy_deg']:g}°"
     findings = [
-        Finding("a plastic sector is attached to the free surface near the apex",
-                f"{open_near:.0f}° wide at {win(near)}", "at least one 2° sector more than half plastic",
-                bool(near["exists"])),
-        Finding("the surface zone thins with depth",
-                "–" if deep is None else f"{open_near:.0f}° at {win(near)}, {open_deep:.0f}° at {win(deep)}",
-                f"deepest resolved opening < {THIN_SHARE:g} × near-apex opening", thins),
-        Finding("a separate plastic zone grows from the axis",
-                "–" if deep is None else f"axis zone {deep['axis_zone_deg']:.0f}° wide at {win(deep)}",
-                "axis zone wider than 0° in the deepest resolved window", axis),
+        Finding(f"C2 in this model ({flow_text}): a plastic sector is attached to the free surface at every "
+                "resolved depth", "–" if not resolved else
+                f"in {len(with_sector)} of {len(resolved)} resolved windows "
+                f"({window_text(first)} to {window_text(deep)})",
+                "every resolved window has a surface sector (first 2° sector more than half plastic)", everywhere),
+        Finding("the surface sector thins with depth",
+                "–" if first is None else f"{opening(first):.0f}° at {window_text(first)}, "
+                                          f"{opening(deep):.0f}° at {window_text(deep)}",
+                f"deepest resolved opening < {THIN_SHARE:g} × shallowest resolved opening", thins),
+        Finding("a separate plastic zone is attached to the axis",
+                "–" if not resolved else (f"in {len(axis_rows)} of {len(resolved)} resolved windows, widest "
+                                          f"{widest_axis['axis_zone_deg']:.0f}° at {window_text(widest_axis)}"
+                                          if widest_axis else "in no resolved window"),
+                "axis zone wider than 0° in a resolved window", axis),
         Finding("the base pressure under the apex is below the column weight (arching)",
                 f"{base['centre']:.3f} ρgH against 1 ρgH", "centre value < 1", bool(base["centre"] < 1.0)),
         Finding("global equilibrium: base reaction = weight", f"{eq:.1e} (relative)",
                 f"< {EQUILIBRIUM_TOL:g}", bool(eq < EQUILIBRIUM_TOL)),
     ]
     texts = {
-        "surface": verdict(near["exists"],
-                           f"a plastic sector {open_near:.0f}° wide is attached to the free surface at {win(near)}",
-                           f"no plastic sector is attached to the free surface at {win(near)}"),
-        "thinning": verdict(thins, f"deeper it thins, to {open_deep:.0f}° at {win(deep) if deep else ''}",
-                            f"deeper it does not thin ({open_deep:.0f}° at {win(deep) if deep else ''})",
-                            "the mesh resolves no deeper window"),
-        "axis": verdict(axis, f"a separate plastic zone, {deep['axis_zone_deg']:.0f}° wide around the axis, "
-                              f"grows at {win(deep)}" if deep else "",
-                        "no plastic zone is attached to the axis in the deepest resolved window",
-                        "the axis zone is not resolved"),
+        "resolved": ("no depth window is resolved by this mesh" if not resolved else
+                     f"the mesh resolves the windows from {window_text(first)} to {window_text(deep)}"),
+        "surface": verdict(everywhere,
+                           f"a plastic sector is attached to the free surface in every resolved window "
+                           f"({opening(first):.0f}° wide at {window_text(first)})" if first else "",
+                           f"a plastic sector is attached to the free surface in only {len(with_sector)} of "
+                           f"{len(resolved)} resolved windows",
+                           "no window is resolved, so the surface sector is not measured"),
+        "thinning": verdict(thins, f"it thins with depth, to {opening(deep):.0f}° at {window_text(deep)}"
+                            if deep else "",
+                            f"it does not thin with depth ({opening(deep):.0f}° at {window_text(deep)})"
+                            if deep else "", "its thinning is not measured (fewer than two resolved windows)"),
+        "axis": verdict(axis, f"a separate plastic zone is attached to the axis in {len(axis_rows)} of "
+                              f"{len(resolved)} resolved windows (widest {widest_axis['axis_zone_deg']:.0f}° at "
+                              f"{window_text(widest_axis)})" if widest_axis else "",
+                        "no plastic zone is attached to the axis in any resolved window",
+                        "the axis zone is not measured"),
     }
     return findings, texts
 
