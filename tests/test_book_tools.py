@@ -107,3 +107,60 @@ def test_screenshot_is_written(tmp_path):
     shots = tmp_path / "shots"
     assert check_book.main([str(html), "--shots", str(shots), "--jobs", "1"]) == 0
     assert (shots / "01-chapter.png").stat().st_size > 1000
+
+
+# --- typed numbers in the MyST sources ----------------------------------------------
+SOURCE = """---
+kernelspec:
+  name: sandpile
+---
+
+# 1. A chapter
+
+```{code-cell} ipython3
+glue("k_err", 0.0035)   # numbers in code are fine: 12.5 %
+```
+
+The error is {glue:text}`k_err:.2%` and $x = 0.25$ in math; `0.75` in code; slope 20°
+and friction 30° are scene inputs; Eq. 3.5 is a reference; Nc = 30.14 is Prandtl's.
+
+$$
+k = 0.123
+$$ (eq-k)
+
+```{glue:figure} fig-k
+:name: fig-k
+
+A caption that says nothing measured.
+```
+"""
+
+
+def test_typed_numbers_accepts_glue_math_code_inputs_and_references(tmp_path):
+    src = tmp_path / "01-chapter.md"
+    src.write_text(SOURCE)
+    assert check_book.typed_numbers(src, check_book.scene_inputs(REPO)) == []
+
+
+@pytest.mark.parametrize("typed", ["the error is 0.35 %", "a sector 27° wide", "on 13.5k cells",
+                                   "to 10⁻⁹", "2.09 in all", "a fraction of 20 %"])
+def test_typed_numbers_flags_results_in_prose_and_captions(tmp_path, typed):
+    src = tmp_path / "01-chapter.md"
+    for where in ("prose", "caption"):
+        text = (SOURCE.replace("The error is", f"{typed}; the error is") if where == "prose"
+                else SOURCE.replace("A caption that says nothing measured.", f"A caption: {typed}."))
+        src.write_text(text)
+        problems = check_book.typed_numbers(src, check_book.scene_inputs(REPO))
+        assert len(problems) == 1, (where, problems)
+        assert "typed number" in problems[0]
+
+
+def test_typed_numbers_fail_the_book(tmp_path):
+    html = make_book(tmp_path, FIGURE)
+    (tmp_path / "model" / "scenes").mkdir(parents=True)   # the synthetic book's scene inputs
+    (tmp_path / "model" / "scenes" / "pile.toml").write_text("[geometry]\nslope_deg = 20.0\n"
+                                                             "[material]\nfriction_deg = 30.0\n")
+    (tmp_path / "book" / "01-chapter.md").write_text(SOURCE.replace("The error is", "Δk = 0.35 %; the error is"))
+    assert run(html) == 1
+    (tmp_path / "book" / "01-chapter.md").write_text(SOURCE)
+    assert run(html) == 0
