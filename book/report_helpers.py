@@ -39,12 +39,22 @@ BOOK_DIR = pathlib.Path(__file__).resolve().parent
 REPO = BOOK_DIR.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+# the book's caches live in the repository, where `make clean` and the reproducibility
+# page expect them (the model's defaults are the user cache, model/cache.py)
+os.environ.setdefault("SANDPILE_RUN_CACHE", str(REPO / "results" / "cache"))
+os.environ.setdefault("SANDPILE_STATE_DIR", str(REPO / "results" / "states"))
+os.environ.setdefault("SANDPILE_MESH_CACHE", str(REPO / "meshes" / "cache"))
 
 # VTK must be loaded before dolfinx: with dolfinx's C++ libraries loaded first, VTK's
 # scalar bars abort the kernel (std::bad_alloc in std::regex inside vtk::is_printf_format;
 # the VTK wheel and Debian's libraries instantiate the same std::regex templates with
 # different C++ ABIs). Import this module before anything that imports dolfinx.
 # (Run as a script, for the build record of `make report`, it imports neither.)
+# pooch (under pyvista) imports tqdm.auto, which in a kernel without ipywidgets warns that
+# its notebook widget is missing; the book draws no progress bars
+import warnings  # noqa: E402
+warnings.filterwarnings("ignore", message="IProgress not found")
+
 if __name__ != "__main__":
     if "dolfinx" in sys.modules and "vtkmodules.vtkRenderingAnnotation" not in sys.modules:
         raise ImportError("import report_helpers before dolfinx (model.run, model.verification, ...): "
@@ -230,9 +240,8 @@ def glue_figure(name: str, fig) -> None:
 
 # ------------------------------------------------------------------ fields on the mesh
 def _quiet_vtk():
-    """Context: silence VTK's warnings while reading fields.xdmf. The XDMF holds the
-    4-component stress tagged as a 'Vector' attribute, which VTK refuses as its active
-    vectors (a harmless warning; this module reads the stress from stress_qp.npz)."""
+    """Context: silence VTK's warnings while reading fields.xdmf (the file is written so
+    that VTK has none; a reader of an older run folder may still warn)."""
     import vtk
 
     @contextlib.contextmanager
@@ -247,42 +256,28 @@ def _quiet_vtk():
 
 
 def pile_grid(folder):
-    """The whole pile as a pyvista grid with cell data for plotting.
+    """The whole pile at the run's last time value as a pyvista grid with cell data for
+    plotting, read from the run's fields.xdmf (the whole pile, mirrored by the model when
+    the half was computed; see model/field_series.py).
 
-    Mesh and the cell fields ``plastic`` (fraction of the cell's quadrature points at
-    yield) and ``eps_p`` (equivalent plastic strain) come from the run's fields.xdmf; the
-    stresses are the quadrature-weighted cell means of stress_qp.npz (the XDMF stores the
-    DG0 stress as point data), converted to the paper frame by wedge_theory.fe_to_paper and
-    divided by rho g H: ``s_rr``, ``s_rz``, ``s_zz`` (compression positive) and ``mc``, the
-    mobilised in-plane Mohr-Coulomb ratio m / sin(phi) (1 at yield). A half-pile run is
-    mirrored about x = 0 (the paper-frame components are the same on both flanks).
-    Lengths in H."""
+    Cell fields: ``plastic`` (area fraction of the cell at yield), ``eps_p`` (equivalent
+    plastic strain), and the cell-averaged stresses converted to the paper frame by
+    wedge_theory.fe_to_paper and divided by rho g H: ``s_rr``, ``s_rz``, ``s_zz``
+    (compression positive) and ``mc``, the mobilised in-plane Mohr-Coulomb ratio
+    m / sin(phi) (1 at yield). Lengths in H."""
     import pyvista as pv
     folder = pathlib.Path(folder)
     s = summary(folder)
     p = s["parameters"]
     H, gamma = p["geometry"]["height"], p["loading"]["unit_weight"]
     with _quiet_vtk():
-        blocks = pv.read(folder / "fields.xdmf")
-    names = [blocks.get_block_name(i) for i in range(blocks.n_blocks)]
-    grid = blocks[names.index("plastic")].copy()
-    grid.cell_data["eps_p"] = np.asarray(blocks[names.index("equivalent_plastic_strain")].cell_data[
-        "equivalent_plastic_strain"])
-    grid.point_data.clear()
-    half = grid.bounds[0] >= -1e-12 * H
-    with np.load(folder / "stress_qp.npz") as d:
-        x, stress, weight = d["x"], d["stress"], d["weight"]
-    if half:  # the npz holds the mirrored copy too: keep the computed half
-        keep = x[:, 0] >= 0.0
-        x, stress, weight = x[keep], stress[keep], weight[keep]
-    pts = np.column_stack([x, np.zeros(len(x))])
-    cells = np.asarray(grid.find_containing_cell(pts))
-    if np.any(cells < 0):
-        cells[cells < 0] = np.asarray(grid.find_closest_cell(pts[cells < 0]))
-    n = grid.n_cells
-    wsum = np.bincount(cells, weights=weight, minlength=n)
-    mean = np.stack([np.bincount(cells, weights=weight * stress[:, k], minlength=n) for k in range(4)], 1)
-    mean /= np.where(wsum > 0, wsum, 1.0)[:, None]
+        reader = pv.get_reader(folder / "fields.xdmf")
+        reader.set_active_time_value(reader.time_values[-1])
+        source = reader.read()
+    grid = pv.UnstructuredGrid(source.cells, source.celltypes, np.asarray(source.points).copy())
+    grid.cell_data["plastic"] = np.asarray(source.cell_data["plastic_area_fraction"])
+    grid.cell_data["eps_p"] = np.asarray(source.cell_data["equivalent_plastic_strain"])
+    mean = np.column_stack([np.asarray(source.cell_data[k]) for k in ("sxx", "syy", "szz", "sxy")])
     centres = np.asarray(grid.cell_centers().points)
     _, _, s_paper = wt.fe_to_paper(centres[:, 0], centres[:, 1], mean, H)
     s_paper = s_paper / (gamma * H)
@@ -291,8 +286,6 @@ def pile_grid(folder):
     grid.cell_data["mc"] = np.nan_to_num(wt.mohr_coulomb_ratio(s_paper, p["material"]["friction_deg"]),
                                          nan=0.0, posinf=0.0)
     grid.points[:] = grid.points / H
-    if half:
-        grid = grid.merge(grid.reflect((1.0, 0.0, 0.0), point=(0.0, 0.0, 0.0)))
     grid.field_data["slope_deg"] = [p["geometry"]["slope_deg"]]
     grid.field_data["friction_deg"] = [p["material"]["friction_deg"]]
     return grid
@@ -703,6 +696,87 @@ def wedge_depth_table(rows):
                      "Δk active", "Δk passive", "tilt FE", "tilt theory"], out)
 
 
+# ------------------------------------------------------------------ a pile's findings
+#: the near-apex depth window (z / H) of chapters 3-5
+NEAR_APEX_WINDOW = (0.02, 0.05)
+#: the surface zone "thins" when its opening in the deepest resolved window is below this
+#: share of its opening in the shallowest resolved one
+THIN_SHARE = 0.5
+#: global equilibrium: |base reaction / weight - 1| below this
+EQUILIBRIUM_TOL = 1e-8
+
+
+def window_text(row) -> str:
+    """'0.02–0.05 H' for a wedge_by_depth row."""
+    return f"{row['depth_window'][0]:g}–{row['depth_window'][1]:g} H"
+
+
+def pile_findings(folder, rows) -> tuple[list, dict]:
+    """Findings of one gravity pile (chapters 3 and 4) from its run folder and its
+    ``model.wedge_analysis.wedge_by_depth`` rows, using only the RESOLVED depth windows:
+    C2 (a plastic sector attached to the free surface in every resolved window), does
+    the surface sector thin with depth (THIN_SHARE, shallowest against deepest resolved
+    window), is there a plastic zone attached to the axis in some resolved window, is the
+    base pressure under the apex below the column weight, and is global equilibrium met
+    (EQUILIBRIUM_TOL). Returns (findings, texts): ``texts`` are the sentences the page
+    glues, chosen from the same numbers."""
+    s = summary(folder)
+    resolved = [r for r in rows if r["resolved"]]
+    first, deep = (resolved[0], resolved[-1]) if resolved else (None, None)
+    opening = lambda r: (r["opening_angle_deg"] or 0.0) if r["exists"] else 0.0
+    with_sector = [r for r in resolved if r["exists"]]
+    everywhere = None if not resolved else len(with_sector) == len(resolved)
+    thins = None if first is None or not first["exists"] or first is deep else bool(
+        opening(deep) < THIN_SHARE * opening(first))
+    axis_rows = [r for r in resolved if r["axis_zone_deg"] > 0]
+    axis = None if not resolved else bool(axis_rows)
+    widest_axis = max(axis_rows, key=lambda r: r["axis_zone_deg"]) if axis_rows else None
+    base = base_summary(folder)
+    eq = s["equilibrium"]["relative_error"]
+    flow = s["parameters"]["material"]
+    flow_text = "ψ = φ" if flow["dilatancy_deg"] == flow["friction_deg"] else f"ψ = {flow['dilatancy_deg']:g}°"
+    findings = [
+        Finding(f"C2 in this model ({flow_text}): a plastic sector is attached to the free surface at every "
+                "resolved depth", "–" if not resolved else
+                f"in {len(with_sector)} of {len(resolved)} resolved windows "
+                f"({window_text(first)} to {window_text(deep)})",
+                "every resolved window has a surface sector (first 2° sector more than half plastic)", everywhere),
+        Finding("the surface sector thins with depth",
+                "–" if first is None else f"{opening(first):.0f}° at {window_text(first)}, "
+                                          f"{opening(deep):.0f}° at {window_text(deep)}",
+                f"deepest resolved opening < {THIN_SHARE:g} × shallowest resolved opening", thins),
+        Finding("a separate plastic zone is attached to the axis",
+                "–" if not resolved else (f"in {len(axis_rows)} of {len(resolved)} resolved windows, widest "
+                                          f"{widest_axis['axis_zone_deg']:.0f}° at {window_text(widest_axis)}"
+                                          if widest_axis else "in no resolved window"),
+                "axis zone wider than 0° in a resolved window", axis),
+        Finding("the base pressure under the apex is below the column weight (arching)",
+                f"{base['centre']:.3f} ρgH against 1 ρgH", "centre value < 1", bool(base["centre"] < 1.0)),
+        Finding("global equilibrium: base reaction = weight", f"{eq:.1e} (relative)",
+                f"< {EQUILIBRIUM_TOL:g}", bool(eq < EQUILIBRIUM_TOL)),
+    ]
+    texts = {
+        "resolved": ("no depth window is resolved by this mesh" if not resolved else
+                     f"the mesh resolves the windows from {window_text(first)} to {window_text(deep)}"),
+        "surface": verdict(everywhere,
+                           f"a plastic sector is attached to the free surface in every resolved window "
+                           f"({opening(first):.0f}° wide at {window_text(first)})" if first else "",
+                           f"a plastic sector is attached to the free surface in only {len(with_sector)} of "
+                           f"{len(resolved)} resolved windows",
+                           "no window is resolved, so the surface sector is not measured"),
+        "thinning": verdict(thins, f"it thins with depth, to {opening(deep):.0f}° at {window_text(deep)}"
+                            if deep else "",
+                            f"it does not thin with depth ({opening(deep):.0f}° at {window_text(deep)})"
+                            if deep else "", "its thinning is not measured (fewer than two resolved windows)"),
+        "axis": verdict(axis, f"a separate plastic zone is attached to the axis in {len(axis_rows)} of "
+                              f"{len(resolved)} resolved windows (widest {widest_axis['axis_zone_deg']:.0f}° at "
+                              f"{window_text(widest_axis)})" if widest_axis else "",
+                        "no plastic zone is attached to the axis in any resolved window",
+                        "the axis zone is not measured"),
+    }
+    return findings, texts
+
+
 # ------------------------------------------------------------------ tangent check
 def fd_tangent_errors(material, n=2000, seed=0, rel_step=1e-6):
     """Consistent tangent of material.return_map against central finite differences of
@@ -785,6 +859,23 @@ def write_build_record() -> None:
         BUILD_RECORD.write_text(text)
 
 
+def page_times() -> list[tuple[str, float]]:
+    """(page, execution seconds) of every page in the book's execution cache
+    (book/_build/.jupyter_cache, written by myst-nb), in page order."""
+    cache_dir = BOOK_DIR / "_build" / ".jupyter_cache"
+    if not cache_dir.is_dir():
+        return []
+    from jupyter_cache import get_cache
+    cache = get_cache(str(cache_dir))
+    times = {}
+    for record in cache.list_cache_records():
+        name = pathlib.Path(record.uri).stem
+        seconds = (record.data or {}).get("execution_seconds")
+        if seconds is not None:
+            times[name] = float(seconds)
+    return sorted(times.items())
+
+
 def record_build(seconds: float, mode: str, stamp: str = "") -> None:
     """Append this build to results/book-builds.jsonl and refresh the build record."""
     BUILD_LOG.parent.mkdir(parents=True, exist_ok=True)
@@ -801,6 +892,8 @@ def _main(argv):
         return 0
     if argv[:1] == ["record-build"] and len(argv) in (3, 4):
         record_build(float(argv[1]), argv[2], argv[3] if len(argv) == 4 else "")
+        for page, page_seconds in page_times():
+            print(f"report: page {page:24s} executed in {page_seconds:7.1f} s (last execution)")
         print(f"report: the build took {float(argv[1]):.0f} s ({argv[2]}; set-up excluded); "
               f"recorded in {BUILD_LOG.relative_to(REPO)}")
         return 0
