@@ -72,3 +72,49 @@ def viscous_ellipticity_limit(tangent: np.ndarray, stiffness: np.ndarray,
         else:
             high = middle
     return float(0.5 * (low + high))
+
+
+def continuum_tangent(material, stress: np.ndarray, offset: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+    """``(tangent, return_type)`` of ``material`` at stresses ``stress`` (N, 4) on the yield
+    surface (tension positive, ``material.py`` order): the algorithmic tangent of the
+    return from the trial stress p + (1 + offset) s (deviator s scaled outward), which
+    tends to the continuum elastoplastic tangent as ``offset`` -> 0. Points inside the
+    yield surface (and at the apex) get their elastic or apex tangent."""
+    stress = np.asarray(stress, float).reshape(-1, 4)
+    mean = stress[:, :3].mean(axis=1, keepdims=True)
+    trial = stress.copy()
+    trial[:, :3] = mean + (1.0 + offset) * (stress[:, :3] - mean)
+    trial[:, 3] *= 1.0 + offset
+    result = material.return_map(trial)
+    return result.compute_tangent(), result.return_type
+
+
+def critical_directions(material, stress: np.ndarray, directions: int = 360) -> dict:
+    """Loss of ellipticity at stresses on the yield surface (see :func:`acoustic_ratio`).
+
+    Returns arrays over the points: ``ratio`` = min over n of det A_D(n) / det A_C(n) of
+    the continuum tangent (< 0: not elliptic); ``band_deg`` (N, 2) = the directions of
+    the bands of the two deepest local minima of that ratio over n (each band the line
+    perpendicular to its normal n), angles from +x in (-90, 90] (FE frame, x horizontal,
+    y up), the deeper first; ``band_ratio`` (N, 2) the ratio at each; and
+    ``return_type`` (``material.py`` codes)."""
+    tangents, kinds = continuum_tangent(material, stress)
+    C = _in_plane_tensor(material.elastic_stiffness())
+    angles = np.linspace(0.0, np.pi, directions, endpoint=False)
+    normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    det_C = np.linalg.det(np.einsum("ni,ijkl,nl->njk", normals, C, normals))
+    ratio = np.empty(len(tangents))
+    band = np.full((len(tangents), 2), np.nan)
+    band_ratio = np.full((len(tangents), 2), np.nan)
+    for i, D4 in enumerate(tangents):
+        D = _in_plane_tensor(D4)
+        r = np.linalg.det(np.einsum("ni,ijkl,nl->njk", normals, D, normals)) / det_C
+        ratio[i] = r.min()
+        # local minima on the circle of normals (period 180 degrees)
+        minima = np.flatnonzero((r <= np.roll(r, 1)) & (r < np.roll(r, -1)))
+        minima = minima[np.argsort(r[minima])][:2]
+        for j, k in enumerate(minima):
+            b = np.degrees(angles[k]) - 90.0
+            band[i, j] = b + 180.0 if b <= -90.0 else b
+            band_ratio[i, j] = r[k]
+    return {"ratio": ratio, "band_deg": band, "band_ratio": band_ratio, "return_type": kinds}
