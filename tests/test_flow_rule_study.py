@@ -52,7 +52,7 @@ def test_non_associated_bands_lie_between_coulomb_and_roscoe():
 
 def _synthetic_pair():
     """Two synthetic 'runs' on the same points: b a linear wedge-like field, a = b plus a
-    perturbation confined to the axis region (r tan(theta) / z < 0.2, deep)."""
+    perturbation confined to the axis region (r tan(theta) / z < 0.2, 0.3 < z / H < 0.7)."""
     from model.wedge_analysis import run_from_arrays
     rng = np.random.default_rng(3)
     slope = 20.0
@@ -63,7 +63,7 @@ def _synthetic_pair():
     stress = np.column_stack([-0.8 * z, -z, -0.9 * z, -0.3 * r])   # tension positive
     plastic = (r * t / z) > 0.6                                     # the outer part at yield
     b = run_from_arrays(x, stress, plastic, np.full(len(z), 1e-4), slope, 30.0)
-    bump = ((r * t / z) < 0.2) & (z > 0.3)
+    bump = ((r * t / z) < 0.2) & (z > 0.3) & (z < 0.7)
     stress_a = stress.copy()
     stress_a[bump, 1] *= 1.01
     a = run_from_arrays(x, stress_a, plastic, np.full(len(z), 1e-4), slope, 30.0)
