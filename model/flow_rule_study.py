@@ -237,8 +237,9 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     state. Stops at the first cohesion that is not reached.
 
     Returns {"stages": [{"cohesion", "converged", "iterations", "max_displacement"
-    (largest |u| / H at the nodes, FE frame), "plastic_fraction", "reason"}], "cells",
-    "time_s"}; cached (JSON, in ``cache_dir``, default ``results/cache/cohesion-reduction``) by
+    (largest |u| / H at the nodes, FE frame; None where not converged), "plastic_fraction",
+    "reason"}], "cells", "last_converged_cohesion", "time_s", "stress_qp" (the npz of the
+    last converged state, as in a run folder: FE frame, tension positive, mirrored)}; cached (JSON, in ``cache_dir``, default ``results/cache/cohesion-reduction``) by
     the resolved scene, the cohesions and the code version."""
     cohesions = [float(c) for c in cohesions]
     if len(cohesions) < 2 or any(not (c >= 0 and math.isfinite(c)) for c in cohesions) \
@@ -250,12 +251,29 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     cache = _path(cache_dir or _PATH_CACHE) / f"{scene['name']}-{hashlib.sha256(payload.encode()).hexdigest()[:20]}.json"
     if cache.exists():
         return json.loads(cache.read_text())
-    result = _cohesion_reduction(scene, cohesions, log)
+    result, data = _cohesion_reduction(scene, cohesions, log)
     cache.parent.mkdir(parents=True, exist_ok=True)
+    if data is not None:   # the last converged state, as a run's stress_qp.npz
+        states = cache.with_suffix(".npz")
+        with open(states.with_suffix(".tmp"), "wb") as fh:
+            np.savez(fh, **data)
+        states.with_suffix(".tmp").replace(states)
+        result["stress_qp"] = str(states)
     tmp = cache.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=1))
     tmp.replace(cache)
     return result
+
+
+def reduction_state(result: dict, scene_name: str, overrides=()) -> wa.PileRun:
+    """The last converged state of a :func:`cohesion_reduction` as a ``PileRun`` (for
+    :func:`pointwise_difference` against a switch-on run on the same mesh)."""
+    scene = load_scene(scene_name, list(overrides))
+    with np.load(result["stress_qp"]) as d:
+        arrays = {k: d[k] for k in ("x", "stress", "plastic", "weight")}
+    g = scene["geometry"]
+    return wa.run_from_arrays(**arrays, slope_deg=g["slope_deg"], friction_deg=scene["material"]["friction_deg"],
+                              height=g["height"], unit_weight=scene["loading"]["unit_weight"])
 
 
 def _cohesion_reduction(scene, cohesions, log):
@@ -301,5 +319,11 @@ def _cohesion_reduction(scene, cohesions, log):
             stages[-1]["max_displacement"] = None   # (no state at this cohesion)
         if log:
             log(f"cohesion {c:g}: {reason}")
-    return {"stages": stages, "cells": int(domain.topology.index_map(2).size_global),
-            "time_s": time.perf_counter() - t0}
+    from .run import gather_quadrature_data
+    if stages[-1]["converged"]:
+        data = gather_quadrature_data(solver, problem.mesh_spec.half)
+    else:   # back to the last converged cohesion
+        data = gather_quadrature_data(solver, problem.mesh_spec.half) if len(stages) > 1 else None
+    return ({"stages": stages, "cells": int(domain.topology.index_map(2).size_global),
+             "last_converged_cohesion": next((st["cohesion"] for st in reversed(stages) if st["converged"]), None),
+             "time_s": time.perf_counter() - t0}, data)

@@ -113,13 +113,20 @@ def test_displacement_growth_exponent():
 
 
 def test_cohesion_reduction_reaches_the_switch_on_state_below_repose(tmp_path, run_scene_coarse):
-    # associated flow below repose: lowering c from 0.02 to 0 with gravity held ends at a
-    # converged c = 0 state whose stress is that of the c = 0 switch-on run to within the
-    # path dependence of perfect plasticity (here: a few per cent of the largest stress)
-    from model.flow_rule_study import cohesion_reduction
+    # associated flow below repose (a static state exists for every c >= 0): lowering c from
+    # 0.02 to 0 with gravity held converges at every stage, and the c = 0 state is in
+    # equilibrium with the weight. Independent check (virial identity, the test field
+    # v = (0, y) vanishes on the rough base y = 0 and the flanks are traction-free):
+    # integral of s_yy dA = -rho g * integral of y dA = -(H / tan theta) H^2 / 3 for the whole
+    # pile (H = 1, rho g = 1; the stored data are mirrored to the whole pile)
+    from model.flow_rule_study import cohesion_reduction, reduction_state
     result = cohesion_reduction("below-repose", COARSE, cohesions=(0.02, 0.01, 0.0), cache_dir=tmp_path)
     assert [s["converged"] for s in result["stages"]] == [True, True, True]
     assert all(s["max_displacement"] > 0 for s in result["stages"])
+    state = reduction_state(result, "below-repose", COARSE)
+    expected = -(1.0 / math.tan(math.radians(20.0))) / 3.0
+    assert np.sum(state.weight * state.stress[:, 1]) == pytest.approx(expected, rel=1e-6)
+    assert state.plastic.any()
     # cached: the second call reads the file
     again = cohesion_reduction("below-repose", COARSE, cohesions=(0.02, 0.01, 0.0), cache_dir=tmp_path)
     assert again == result
