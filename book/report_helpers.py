@@ -138,12 +138,19 @@ FLOW_DILATANCY_PATH = ("solver.dilatancy_continuation=always", "solver.viscous_c
 FLOW_REDUCTION_COHESIONS = (0.04, 0.02, 0.01, 0.005, 0.0025, 0.0)
 
 
+def flow_meshes():
+    """{label: mesh overrides} of the flow-rule table below repose: the scene mesh and
+    ``REFINED`` in a full build; only the (QUICK) scene mesh in a QUICK build (the refined
+    psi = 0 paths take minutes)."""
+    return {"scene mesh": ()} if quick() else {"scene mesh": (), "apex and surface / 2": REFINED}
+
+
 def flow_rule_runs():
     """[(label, scene, overrides, reference overrides, path)] of the flow-rule table: each
-    psi < phi run with the registered psi = phi run on the same mesh (the scene mesh and
-    ``REFINED``, below repose; the at-repose runs of the hard cases)."""
+    psi < phi run with the registered psi = phi run on the same mesh (``flow_meshes``,
+    below repose; the at-repose runs of the hard cases)."""
     rows = []
-    for mesh_label, mesh in (("scene mesh", ()), ("apex and surface / 2", REFINED)):
+    for mesh_label, mesh in flow_meshes().items():
         for psi in FLOW_PSI:
             rows.append((f"θ = 20°, ψ = {psi:g}°, {mesh_label}", "below-repose", (*mesh, f"material.dilatancy_deg={psi:g}"),
                          mesh, "default"))
