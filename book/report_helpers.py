@@ -136,6 +136,9 @@ FLOW_DILATANCY_PATH = ("solver.dilatancy_continuation=always", "solver.viscous_c
 #: psi = 0 below repose also reached by lowering the cohesion from c_0 with gravity held
 #: (model.flow_rule_study.cohesion_reduction): a path that does not switch on a c = 0 pile
 FLOW_REDUCTION_COHESIONS = (0.04, 0.02, 0.01, 0.005, 0.0025, 0.0)
+#: the meshes on which the two extra psi = 0 paths (dilatancy only, cohesion reduction) run:
+#: on the refined mesh each takes minutes and more than this chapter's share of the build
+FLOW_SECOND_PATH_MESHES = ("scene mesh",)
 
 
 def flow_meshes():
@@ -154,8 +157,9 @@ def flow_rule_runs():
         for psi in FLOW_PSI:
             rows.append((f"θ = 20°, ψ = {psi:g}°, {mesh_label}", "below-repose", (*mesh, f"material.dilatancy_deg={psi:g}"),
                          mesh, "default"))
-        rows.append((f"θ = 20°, ψ = 0°, {mesh_label}, dilatancy path", "below-repose",
-                     (*mesh, "material.dilatancy_deg=0", *FLOW_DILATANCY_PATH), mesh, "dilatancy only"))
+        if mesh_label in FLOW_SECOND_PATH_MESHES:
+            rows.append((f"θ = 20°, ψ = 0°, {mesh_label}, dilatancy path", "below-repose",
+                         (*mesh, "material.dilatancy_deg=0", *FLOW_DILATANCY_PATH), mesh, "dilatancy only"))
     for psi in (0.0, 10.0, 20.0):
         rows.append((f"θ = 30°, ψ = {psi:g}°, scene mesh", "at-repose", (f"material.dilatancy_deg={psi:g}",), (), "default"))
     return rows
