@@ -201,17 +201,6 @@ def level_overrides(level) -> tuple:
     return (f"mesh.size={size:g}", f"mesh.apex_size={apex:g}", f"mesh.surface_size={surface:g}")
 
 
-def max_displacement(folder) -> float:
-    """Largest nodal |u| / H of a run, read from its fields.xdmf (FE frame)."""
-    import pyvista as pv
-    folder = pathlib.Path(folder)
-    with _quiet_vtk():
-        blocks = pv.read(folder / "fields.xdmf")
-    names = [blocks.get_block_name(i) for i in range(blocks.n_blocks)]
-    grid = blocks[names.index("displacement")]
-    u = np.asarray(grid.point_data["displacement"])[:, :2]
-    return float(np.linalg.norm(u, axis=1).max() / summary(folder)["parameters"]["geometry"]["height"])
-
 
 BOOK_RUNS += [(HARD_CHAPTER, scene, tuple(extra)) for _, scene, extra, _, _ in flow_rule_runs()
               if not any(s_ == scene and tuple(o) == tuple(extra) for _, s_, o in BOOK_RUNS)]

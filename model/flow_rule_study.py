@@ -44,12 +44,13 @@ import dataclasses
 import hashlib
 import json
 import math
+import pathlib
 import time
 
 import numpy as np
 
 from . import wedge_analysis as wa
-from .cache import CACHE_DIR, cached_run, code_version
+from .cache import cached_run, code_version, run_cache_dir
 from .scene import load_scene
 
 #: the axis region of ``pointwise_difference``: S / S0 below this, depth window (z / H)
@@ -147,7 +148,6 @@ def compare_to_reference(folder, reference_folder, tol: float = 1e-3) -> dict:
 
 
 def _path(p):
-    import pathlib
     return pathlib.Path(p)
 
 
@@ -157,8 +157,14 @@ def _summary(folder) -> dict:
 
 
 def _run_row(folder, **extra) -> dict:
+    """One row of a study: the run's outcome and, when it converged, ``max_displacement``
+    = the largest nodal |u| / H of its final state (``summary.json`` -> load_displacement)."""
     s = _summary(folder)
+    records = s.get("load_displacement") or []
+    height = s["parameters"]["geometry"]["height"]
+    u_max = records[-1]["max_displacement"] / height if (s["converged"] and records) else None
     return {**extra, "converged": bool(s["converged"]), "load_factor_reached": s["load_factor_reached"],
+            "max_displacement": u_max,
             "newton_iterations": s["newton_iterations_total"], "time_s": s["timing_s"]["run_total"],
             "cells": s["mesh"]["cells"], "plastic_fraction": s["plastic_fraction"],
             "failure": (s["failure"] or {}).get("message"), "run": str(folder)}
@@ -204,7 +210,7 @@ def threshold_slope(dilatancy_deg: float, mesh: tuple = (), low_deg: float = 24.
 def cohesion_sequence(dilatancy_deg: float, cohesions, mesh: tuple = (), scene: str = "at-repose",
                       extra: tuple = (), run=cached_run) -> list[dict]:
     """Switch-on runs of ``scene`` for each cohesion (units of rho g H) at psi =
-    ``dilatancy_deg``: one row each (converged, iterations, time, the run folder)."""
+    ``dilatancy_deg``: one row each (converged, iterations, time, largest |u| / H, the run folder)."""
     cohesions = [float(c) for c in cohesions]
     if not cohesions or any(not (c >= 0 and math.isfinite(c)) for c in cohesions):
         raise StudyInputError(f"cohesions must be finite and >= 0, got {cohesions}")
@@ -225,7 +231,8 @@ def displacement_growth(cohesions, displacements) -> float | None:
 
 
 # ------------------------------------------------------------------ a path from below
-_PATH_CACHE = CACHE_DIR / "cohesion-reduction"
+#: sub-folder of the run cache (``model.cache.run_cache_dir``) holding cohesion-reduction paths
+PATH_CACHE_NAME = "cohesion-reduction"
 
 
 def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.01, 0.005, 0.0025, 0.0),
@@ -239,8 +246,9 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     Returns {"stages": [{"cohesion", "converged", "iterations", "max_displacement"
     (largest |u| / H at the nodes, FE frame; None where not converged), "plastic_fraction",
     "reason"}], "cells", "last_converged_cohesion", "time_s", "stress_qp" (the npz of the
-    last converged state, as in a run folder: FE frame, tension positive, mirrored)}; cached (JSON, in ``cache_dir``, default ``results/cache/cohesion-reduction``) by
-    the resolved scene, the cohesions and the code version."""
+    last converged state, as in a run folder: FE frame, tension positive, mirrored)};
+    cached (JSON, in ``cache_dir``, default ``model.cache.run_cache_dir() /
+    PATH_CACHE_NAME``) by the resolved scene, the cohesions and the code version."""
     cohesions = [float(c) for c in cohesions]
     if len(cohesions) < 2 or any(not (c >= 0 and math.isfinite(c)) for c in cohesions) \
             or any(b >= a for a, b in zip(cohesions, cohesions[1:])):
@@ -248,7 +256,7 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     scene = load_scene(scene_name, [*overrides, f"material.cohesion={cohesions[0]:g}"])
     payload = json.dumps({"scene": {k: v for k, v in scene.items() if k != "source"},
                           "cohesions": cohesions}, sort_keys=True) + code_version()
-    cache = _path(cache_dir or _PATH_CACHE) / f"{scene['name']}-{hashlib.sha256(payload.encode()).hexdigest()[:20]}.json"
+    cache = _path(cache_dir or run_cache_dir() / PATH_CACHE_NAME) / f"{scene['name']}-{hashlib.sha256(payload.encode()).hexdigest()[:20]}.json"
     if cache.exists():
         return json.loads(cache.read_text())
     result, data = _cohesion_reduction(scene, cohesions, log)
