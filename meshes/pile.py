@@ -171,6 +171,13 @@ class PileMeshSpec:
     order:
         Geometric order of the mesh, 1 (default, recommended) or 2.  The
         geometry is straight-sided, so order 2 only adds mid-edge nodes.
+    layers:
+        ``0``: one surface.  ``N > 0``: the mesh conforms to the free
+        surfaces of the N similar piles of heights ``H k / N`` (apex
+        ``(0, H k/N)``, flanks ``y = H k/N - |x| tan(slope)``), the layers of
+        a pile poured in N layers: each interface is a chain of element edges,
+        so every triangle lies in exactly one layer.  Not with
+        ``base_segments`` (the base is split at ``x = +-L k/N`` instead).
 
     The spec is validated at construction (:meth:`validate`), raising
     :class:`MeshParameterError`.
@@ -185,6 +192,7 @@ class PileMeshSpec:
     grading_length: float = 0.3
     base_segments: int = 0
     order: int = 1
+    layers: int = 0
 
     def __post_init__(self):
         self.validate()
@@ -279,6 +287,10 @@ class PileMeshSpec:
             raise MeshParameterError(
                 f"base_segments must be an integer >= 0, got {self.base_segments!r}"
             )
+        if not _is_int(self.layers) or self.layers < 0:
+            raise MeshParameterError(f"layers must be an integer >= 0, got {self.layers!r}")
+        if self.layers and self.base_segments:
+            raise MeshParameterError("layers and base_segments cannot be combined")
         if not _is_int(self.order) or self.order not in (1, 2):
             raise MeshParameterError(f"order must be 1 or 2, got {self.order!r}")
         n = self.estimated_cells()
@@ -333,6 +345,8 @@ class PileMeshSpec:
             "grading_length": repr(float(self.grading_length)) if graded else None,
             "base_segments": int(self.base_segments),
             "order": int(self.order),
+            # (only when set, so that the keys of unlayered meshes do not change)
+            **({"layers": int(self.layers)} if self.layers else {}),
         }
 
     def cache_key(self) -> str:
@@ -458,22 +472,28 @@ def build_pile_model(spec: PileMeshSpec) -> None:
     h = float(spec.size) * H
     g = float(spec.grading_length) * H
 
-    # --- points and curves (counter-clockwise loop)
-    if spec.half:
-        x0 = 0.0
-        xs = [L * i / N for i in range(N + 1)] if N else [0.0, L]
+    # --- points and curves (counter-clockwise loops)
+    if spec.layers:
+        surfaces, base_curves, flanks, closing_curves = _layered_geometry(geo, spec)
+        apex = _layered_geometry.apex
     else:
-        x0 = -L
-        # exactly symmetric: x_{N-i} == -x_i
-        xs = [L * (2 * i - N) / N for i in range(N + 1)] if N else [-L, L]
-    xs[0], xs[-1] = x0, L
-    base_pts = [geo.addPoint(x, 0.0, 0.0) for x in xs]
-    apex = geo.addPoint(0.0, H, 0.0)
-    base_curves = [geo.addLine(base_pts[i], base_pts[i + 1]) for i in range(len(base_pts) - 1)]
-    right = geo.addLine(base_pts[-1], apex)
-    closing = geo.addLine(apex, base_pts[0])  # left flank (full) or axis (half)
-    loop = geo.addCurveLoop(base_curves + [right, closing])
-    surface = geo.addPlaneSurface([loop])
+        if spec.half:
+            x0 = 0.0
+            xs = [L * i / N for i in range(N + 1)] if N else [0.0, L]
+        else:
+            x0 = -L
+            # exactly symmetric: x_{N-i} == -x_i
+            xs = [L * (2 * i - N) / N for i in range(N + 1)] if N else [-L, L]
+        xs[0], xs[-1] = x0, L
+        base_pts = [geo.addPoint(x, 0.0, 0.0) for x in xs]
+        apex = geo.addPoint(0.0, H, 0.0)
+        base_curves = [geo.addLine(base_pts[i], base_pts[i + 1]) for i in range(len(base_pts) - 1)]
+        right = geo.addLine(base_pts[-1], apex)
+        closing = geo.addLine(apex, base_pts[0])  # left flank (full) or axis (half)
+        loop = geo.addCurveLoop(base_curves + [right, closing])
+        surfaces = [geo.addPlaneSurface([loop])]
+        flanks = [right] if spec.half else [right, closing]
+        closing_curves = [closing]
     geo.synchronize()
 
     # --- physical groups
@@ -481,20 +501,18 @@ def build_pile_model(spec: PileMeshSpec) -> None:
         gmsh.model.addPhysicalGroup(dim, tags, tag)
         gmsh.model.setPhysicalName(dim, tag, name)
 
-    group(2, [surface], DOMAIN, "domain")
+    group(2, surfaces, DOMAIN, "domain")
     if N:
         for i, c in enumerate(base_curves):
             group(1, [c], SEGMENT_TAG0 + i, f"segment_{i}")
     else:
         group(1, base_curves, BASE, "base")
     if spec.half:
-        group(1, [right], RIGHT_FLANK, "right_flank")
-        group(1, [closing], AXIS, "axis")
-        flanks = [right]
+        group(1, [flanks[0]], RIGHT_FLANK, "right_flank")
+        group(1, closing_curves, AXIS, "axis")
     else:
-        group(1, [closing], LEFT_FLANK, "left_flank")
-        group(1, [right], RIGHT_FLANK, "right_flank")
-        flanks = [right, closing]
+        group(1, [flanks[1]], LEFT_FLANK, "left_flank")
+        group(1, [flanks[0]], RIGHT_FLANK, "right_flank")
 
     # --- size fields
     field = gmsh.model.mesh.field
@@ -549,6 +567,46 @@ def build_pile_model(spec: PileMeshSpec) -> None:
     expected = 2 if spec.order == 1 else 9  # 3-node / 6-node triangles
     if list(types) != [expected]:
         raise RuntimeError(f"gmsh produced 2D element types {list(types)}, expected [{expected}]")
+
+
+def _layered_geometry(geo, spec: PileMeshSpec):
+    """Geometry of a pile made of ``spec.layers`` layers (see :class:`PileMeshSpec`):
+    layer k is bounded by the flanks of the piles k-1 and k, which are shared curves.
+    Returns (surfaces, base curves, [right flank, left flank (full pile)], axis curves
+    (half pile) or []); the apex point is left in ``_layered_geometry.apex``."""
+    H, L, n = float(spec.height), spec.half_width, int(spec.layers)
+    # (the origin is a point of the half pile only: in the full pile it is inside the base)
+    origin = geo.addPoint(0.0, 0.0, 0.0) if spec.half else None
+    tops = [origin] + [geo.addPoint(0.0, H * k / n, 0.0) for k in range(1, n + 1)]
+    right_pts = [origin] + [geo.addPoint(L * k / n, 0.0, 0.0) for k in range(1, n + 1)]
+    right = [None] + [geo.addLine(right_pts[k], tops[k]) for k in range(1, n + 1)]        # R_k -> A_k
+    first = 1 if spec.half else 2
+    right_base = [None] * first + [geo.addLine(right_pts[k - 1], right_pts[k]) for k in range(first, n + 1)]
+    surfaces, base_curves, axis_curves = [], [], []
+    if spec.half:
+        axis = [None] + [geo.addLine(tops[k], tops[k - 1]) for k in range(1, n + 1)]     # A_k -> A_k-1
+        for k in range(1, n + 1):
+            loop = [right_base[k], right[k], axis[k]] + ([-right[k - 1]] if k > 1 else [])
+            surfaces.append(geo.addPlaneSurface([geo.addCurveLoop(loop)]))
+        base_curves = right_base[1:]
+        axis_curves = axis[1:]
+        flanks = [right[n]]
+    else:
+        left_pts = [origin] + [geo.addPoint(-L * k / n, 0.0, 0.0) for k in range(1, n + 1)]
+        left = [None] + [geo.addLine(tops[k], left_pts[k]) for k in range(1, n + 1)]      # A_k -> L_k
+        left_base = [None] + [geo.addLine(left_pts[k], left_pts[k - 1]) for k in range(2, n + 1)]
+        centre = geo.addLine(left_pts[1], right_pts[1])
+        left_base.insert(1, None)
+        for k in range(1, n + 1):
+            if k == 1:
+                loop = [centre, right[1], left[1]]
+            else:
+                loop = [right_base[k], right[k], left[k], left_base[k], -left[k - 1], -right[k - 1]]
+            surfaces.append(geo.addPlaneSurface([geo.addCurveLoop(loop)]))
+        base_curves = [centre] + right_base[2:] + left_base[2:]
+        flanks = [right[n], left[n]]
+    _layered_geometry.apex = tops[n]
+    return surfaces, base_curves, flanks, axis_curves
 
 
 def pile_msh_path(spec: PileMeshSpec, cache_dir=None) -> pathlib.Path:

@@ -52,11 +52,22 @@ class PileProblem:
         return self.mesh_spec.height
 
 
+def _conforming_layers(scene: dict) -> int:
+    """Layers the mesh conforms to: construction.layers for a layered pour with
+    construction.conforming_mesh (each layer's free surface then is a chain of element
+    edges at the slope), else 0 (also for one layer: the plain pile)."""
+    construction = scene.get("construction", {})
+    layered = construction.get("mode") == "layers" and construction.get("conforming_mesh", True)
+    layers = int(construction["layers"]) if layered else 0
+    return layers if layers > 1 else 0
+
+
 def mesh_spec_from_scene(scene: dict) -> PileMeshSpec:
     g, m, b = scene["geometry"], scene["mesh"], scene["base"]
     spec = PileMeshSpec(slope_deg=g["slope_deg"], height=g["height"], size=m["size"], half=g["half"],
                         apex_size=m.get("apex_size"), surface_size=m.get("surface_size"),
-                        grading_length=m["grading_length"], base_segments=b["segments"])
+                        grading_length=m["grading_length"], base_segments=b["segments"],
+                        layers=_conforming_layers(scene))
     try:
         spec.validate()
     except MeshParameterError as exc:

@@ -229,8 +229,11 @@ def _pour_in_layers(solver, problem, construction, say):
     """Pour the pile as N similar piles of heights H k/N (apex on the axis, same slope):
     layer k is the material under the k-th pile and not under the (k-1)-th, placed
     unstressed on the deformed pile below it; its weight is ramped in
-    ``steps_per_layer`` increments with the placed layers' weight held. Returns the
-    per-layer record (points placed, Newton iterations)."""
+    ``steps_per_layer`` increments with the placed layers' weight held. The mesh
+    conforms to the layers (``PileMeshSpec.layers``), so each layer's free surface is a
+    straight chain of element edges at the slope. Returns the per-layer record (points
+    placed, Newton iterations); a layer that fails raises ``SolveFailed`` naming the
+    layer and its layer load factor (the weight factor of that layer, 0 to 1)."""
     spec = problem.mesh_spec
     n, steps = construction["layers"], construction["steps_per_layer"]
     x = solver.quadrature_points()
@@ -246,7 +249,11 @@ def _pour_in_layers(solver, problem, construction, say):
         under = np.repeat(under_cell[:, None], x.shape[1], axis=1)
         before = len(solver.steps)
         placed = solver.start_layer(under)
-        solver.solve(steps, target=1.0, load="probe")
+        try:
+            solver.solve(steps, target=1.0, load="probe")
+        except SolveFailed as exc:
+            raise SolveFailed(f"layer {k}/{n} (pile height {height / spec.height:.3f} H): {exc}",
+                              exc.load_factor_reached, exc.residual_stalled_at) from None
         solver.finish_layer()
         iterations = sum(s.iterations for s in solver.steps[before:])
         say(f"layer {k}/{n}: pile height {height / spec.height:.3f} H, {placed} points placed, "

@@ -71,7 +71,12 @@ construction.mode          "switch-on" (all gravity at once, in loading.steps in
                            (k = 1..N, N = construction.layers), each new layer placed unstressed
                            and its weight ramped in construction.steps_per_layer increments;
                            material not yet placed is a soft elastic filler of stiffness
-                           construction.filler_stiffness x C (default 1e-4)
+                           construction.filler_stiffness x C (default 1e-4); without
+                           plasticity in effects the pour is linear elastic
+construction.conforming_mesh  true (default): the mesh conforms to the layers (each layer's free
+                           surface a chain of element edges at the slope); false: the scene's
+                           plain mesh, layers made of the whole cells whose centroid is under
+                           the k-th pile (staircase surfaces)
 domain.msh                 a gmsh .msh file with physical groups (instead of a pile)
 boundaries.<group>         fixed | roller_x | roller_y | free | traction:<load name>
 loads.<name>.pressure      normal pressure on the groups naming the load (compression > 0)
@@ -173,6 +178,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "layers": (int, lambda x: 1 <= x <= 50, "an integer in [1, 50]"),
         "steps_per_layer": (int, lambda x: 1 <= x <= 100, "an integer in [1, 100]"),
         "filler_stiffness": (float, lambda x: 1e-8 <= x <= 1e-1, "in [1e-8, 0.1] (relative to E)"),
+        "conforming_mesh": (bool, None, "true or false"),
     },
     "domain": {
         "msh": (str, lambda x: x.endswith(".msh"), "a path to a gmsh .msh file"),
@@ -388,14 +394,12 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
                              "(both use the solver's second load factor)")
         if "domain" in scene:
             raise SceneError("construction.mode = 'layers' pours a pile; not available with domain.msh")
-        if "plasticity" not in effects:
-            raise SceneError("construction.mode = 'layers' needs plasticity (an elastic pile does not remember "
-                             "how it was built)")
         scene["construction"].setdefault("layers", 5)
         scene["construction"].setdefault("steps_per_layer", 2)
         scene["construction"].setdefault("filler_stiffness", 1e-4)
+        scene["construction"].setdefault("conforming_mesh", True)
     elif "construction" in scene:
-        for key in ("layers", "steps_per_layer", "filler_stiffness"):
+        for key in ("layers", "steps_per_layer", "filler_stiffness", "conforming_mesh"):
             if key in scene["construction"]:
                 raise SceneError(f"construction.{key} is used only with construction.mode = 'layers'")
     if "start_from" in scene and "scene" not in scene["start_from"]:

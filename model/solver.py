@@ -879,7 +879,8 @@ class ElastoplasticSolver:
         if load == "probe" and self.probe is None:
             raise ValueError("this solver has no probe load")
         self._active = load
-        label = "load factor" if load == "main" else "probe factor"
+        # (in a layered pour the probe factor is the weight factor of the layer being placed)
+        label = "load factor" if load == "main" else ("layer load factor" if self.construction else "probe factor")
         homogeneous = (self.homogeneous and load == "main" and self.fixed_nodal_load is None
                        and float(self.probe_factor.value) == 0.0)
         t_start = time.perf_counter()

@@ -86,6 +86,9 @@ __all__ = [
     "DEFAULT_DEPTH_WINDOW",
     "SENSITIVITY_DEPTHS",
     "match_root",
+    "root_separation",
+    "MATCH_RTOL",
+    "LINEAR_RTOL",
     "wedge_summary",
     "json_ready",
 ]
@@ -106,6 +109,21 @@ SENSITIVITY_DEPTHS = (0.02, 0.05, 0.1, 0.2, 0.4, 1.0)
 
 #: Two roots closer than this (relative) are reported as one double root.
 DOUBLE_ROOT_RTOL = 1e-9
+
+#: A fitted k is "on" a root when ||k - k_root|| / ||k_root|| <= MATCH_RTOL; otherwise
+#: ``matched_root`` is None. Why 5 %: a k that close to one root is unambiguous as long
+#: as the two roots are more than twice as far apart (2 x 5 %; they are 56 % apart or
+#: more for theta <= 25 deg at phi = 30, :func:`root_separation` computes it), and a
+#: k that is neither is reported as such instead of being forced onto the nearer root.
+MATCH_RTOL = 0.05
+
+#: A sector joins the surface wedge only while its own k (fitted over that sector)
+#: stays within LINEAR_RTOL of the k of the surface sector: the wedge is where the
+#: stress is s = k u with ONE k, not merely where the points are at yield (a plastic
+#: apex region can span the whole pile while its stress drifts away from s = k u).
+#: Less than half of MATCH_RTOL, so that the sectors accepted cannot carry the fit
+#: from one verdict to the other by themselves.
+LINEAR_RTOL = 0.02
 
 
 # --------------------------------------------------------------------------
@@ -430,8 +448,10 @@ class WedgeRegion:
 
     Angles in degrees, psi_s from the free surface (0) to the axis (90 - theta).
     ``fractions[i]``: plastic weight fraction of sector i (NaN if empty).
-    ``opening_angle_deg``: outer edge of the surface-attached plastic run
-    (0 if none).  ``axis_zone_deg``: angular width of the plastic run attached
+    ``opening_angle_deg``: outer edge of the surface wedge, the
+    surface-attached run of plastic sectors that carry one linear field s = k u
+    (0 if none); ``plastic_angle_deg``: outer edge of the surface-attached
+    plastic run alone (>= the opening angle).  ``axis_zone_deg``: angular width of the plastic run attached
     to the axis side (last sectors), 0 if none.  ``resolved``: every sector
     holds at least ``min_points`` points.
     """
@@ -445,6 +465,8 @@ class WedgeRegion:
     opening_angle_deg: float
     axis_zone_deg: float
     resolved: bool
+    plastic_angle_deg: float = float("nan")
+    sector_k_rel_to_surface: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def mask(self, run: PileRun) -> np.ndarray:
         """Points of the detected wedge: in the depth window and 0 <= psi_s < opening angle."""
@@ -457,16 +479,18 @@ class WedgeRegion:
             "depth_window": list(self.depth_window),
             "exists": self.exists,
             "opening_angle_deg": self.opening_angle_deg if self.exists else None,
+            "plastic_angle_deg": self.plastic_angle_deg,
             "axis_zone_deg": self.axis_zone_deg,
             "resolved": self.resolved,
             "sector_edges_deg": self.sector_edges_deg,
+            "sector_k_rel_to_surface": self.sector_k_rel_to_surface,
             "plastic_fraction": self.fractions,
             "n_points": self.n_points,
         }
 
 
 def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_deg=2.0,
-                threshold=0.5, min_points=3) -> WedgeRegion:
+                threshold=0.5, min_points=3, linear_rtol=LINEAR_RTOL) -> WedgeRegion:
     r"""Plastic sector attached to the free surface, within a depth window.
 
     Around the apex, the angle from the free surface towards the axis is
@@ -486,6 +510,16 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     side (last sector inward) gives ``axis_zone_deg``, the angular width of a
     plastic zone attached to the axis (reported, not part of the wedge).
     Empty sectors (F = NaN) end a run.
+
+    That plastic run alone (``plastic_angle_deg``) is not the wedge when the
+    whole apex region is at yield: the wedge is where the stress has the
+    linear form s = k u of the theory. So the run is also cut at the first
+    sector whose own least-squares k (:func:`fit_k` over the sector) is
+    farther than ``linear_rtol`` (relative, Euclidean norm of [k_rr, k_rz,
+    k_zz]) from the k of the surface sector (sector 0);
+    ``sector_k_rel_to_surface`` lists that distance per sector (NaN when a
+    sector holds fewer than ``min_points`` points below the surface).
+    ``linear_rtol = None`` switches the linear test off.
     """
     span = 90.0 - run.slope_deg
     n = max(1, int(round(span / float(sector_width_deg))))
@@ -500,12 +534,40 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     with np.errstate(invalid="ignore", divide="ignore"):
         frac = np.where(tot > 0, pls / np.where(tot > 0, tot, 1.0), np.nan)
     above = np.where(np.isfinite(frac), frac > threshold, False)
-    n_surf = int(np.argmin(above)) if not above.all() else n
+    n_plastic = int(np.argmin(above)) if not above.all() else n
     n_axis = int(np.argmin(above[::-1])) if not above.all() else n
+    distance = np.full(n, np.nan)
+    n_surf = n_plastic
+    if n_plastic > 0 and linear_rtol is not None:
+        window = m
+        k_sector = []
+        for i in range(n_plastic):
+            sector = window & (run.psi_s >= edges[i]) & ((run.psi_s < edges[i + 1]) | (i == n - 1))
+            k_sector.append(_least_squares_k(run, sector, min_points))
+        k_surface = k_sector[0]
+        if k_surface is None:
+            n_surf = 0
+        else:
+            for i, k_i in enumerate(k_sector):
+                if k_i is not None:
+                    distance[i] = float(np.linalg.norm(k_i - k_surface) / np.linalg.norm(k_surface))
+            n_surf = next((i for i in range(n_plastic) if not (distance[i] <= linear_rtol)), n_plastic)
     return WedgeRegion(depth_window=tuple(float(v) for v in depth_window), sector_edges_deg=edges,
                        fractions=frac, n_points=cnt, threshold=float(threshold), exists=n_surf > 0,
                        opening_angle_deg=float(edges[n_surf]), axis_zone_deg=float(span - edges[n - n_axis]),
-                       resolved=bool(np.all(cnt >= min_points)))
+                       resolved=bool(np.all(cnt >= min_points)), plastic_angle_deg=float(edges[n_plastic]),
+                       sector_k_rel_to_surface=distance)
+
+
+def _least_squares_k(run: PileRun, mask, min_points=3):
+    """k = sum w u s / sum w u^2 over the points of ``mask`` below the surface (u > 0),
+    the least-squares k of s = k u (see :func:`fit_k`); None with fewer than
+    ``min_points`` points."""
+    mask = mask & (run.u > 0)
+    if mask.sum() < min_points:
+        return None
+    w, u = run.weight[mask], run.u[mask]
+    return (w * u) @ run.s[mask] / np.sum(w * u * u)
 
 
 # --------------------------------------------------------------------------
@@ -550,12 +612,22 @@ def _nan_fit(run, n=0):
                 0.0, float("nan"), [float("nan")] * 3, [float("nan")] * 3, float("nan"), float("nan"))
 
 
-def match_root(k, roots: wt.WedgeRoots):
-    """Nearest analytic root in relative norm ||k - k_root|| / ||k_root||.
+def root_separation(roots: wt.WedgeRoots) -> float:
+    """||k_passive - k_active|| / max(||k_active||, ||k_passive||): how far apart the
+    two roots are, relative (0 at repose)."""
+    return float(np.linalg.norm(roots.passive - roots.active)
+                 / max(np.linalg.norm(roots.active), np.linalg.norm(roots.passive)))
 
-    Returns (name, error, rel_to_active, rel_to_passive); name is 'active',
-    'passive', or 'double' when the roots coincide (theta = phi, relative
-    separation < DOUBLE_ROOT_RTOL), None if k is not finite.
+
+def match_root(k, roots: wt.WedgeRoots, rtol=MATCH_RTOL):
+    """The analytic root k is on, in relative norm ||k - k_root|| / ||k_root||.
+
+    Returns (name, error, rel_to_active, rel_to_passive): error is the distance
+    to the NEAREST root; name is that root ('active', 'passive', or 'double'
+    when the roots coincide: theta = phi, relative separation <
+    DOUBLE_ROOT_RTOL) when error <= ``rtol`` (default :data:`MATCH_RTOL`), None
+    when neither root is that close or k is not finite (``rtol = None``: always
+    the nearest).
     """
     k = np.asarray(k, dtype=float)
     ea = float(np.linalg.norm(k - roots.active) / np.linalg.norm(roots.active))
@@ -563,8 +635,12 @@ def match_root(k, roots: wt.WedgeRoots):
     if not np.all(np.isfinite(k)):
         return None, float("nan"), ea, ep
     if np.linalg.norm(roots.active - roots.passive) <= DOUBLE_ROOT_RTOL * np.linalg.norm(roots.active):
-        return "double", ea, ea, ep
-    return ("active", ea, ea, ep) if ea <= ep else ("passive", ep, ea, ep)
+        name, err = "double", ea
+    else:
+        name, err = ("active", ea) if ea <= ep else ("passive", ep)
+    if rtol is not None and not err <= rtol:
+        name = None
+    return name, err, ea, ep
 
 
 def fit_k(run: PileRun, region) -> KFit:
@@ -581,8 +657,9 @@ def fit_k(run: PileRun, region) -> KFit:
 
     Compared with both roots of :func:`model.wedge_theory.wedge_k`:
     ``rel_to_root = ||k_fe - k_root|| / ||k_root||`` (Euclidean norm of the
-    triple); ``matched_root`` is the nearer one ('double' at repose) and
-    ``k_rel_error`` its distance.
+    triple); ``k_rel_error`` is the distance to the nearer root and
+    ``matched_root`` that root ('double' at repose) when it is within
+    :data:`MATCH_RTOL`, else None (:func:`match_root`).
 
     Pointwise residual of the linear form, relative::
 
@@ -607,7 +684,7 @@ def fit_k(run: PileRun, region) -> KFit:
     name, err, ea, ep = match_root(k, roots)
     res = s - u[:, None] * k
     e_p = np.linalg.norm(res, axis=1) / (np.linalg.norm(k) * u)
-    k_root = {"active": roots.active, "passive": roots.passive, "double": roots.active}[name]
+    k_root = roots.active if ea <= ep else roots.passive   # (the nearest, matched or not)
     e_root = np.linalg.norm(s - u[:, None] * k_root, axis=1) / (np.linalg.norm(k_root) * u)
     rms = math.sqrt(np.sum(w * np.sum(res**2, axis=1)) / np.sum(w * np.sum(s**2, axis=1)))
     mc = wt.mohr_coulomb_ratio(s, run.friction_deg)
@@ -796,8 +873,13 @@ def wedge_summary(run_dir, depth_window=None, sector_width_deg=2.0, threshold=0.
     :func:`self_similarity`, [z_min, z_max] / H or None), ``k_fe``,
     ``k_active``, ``k_passive`` (``[k_rr, k_rz, k_zz]``, compression
     positive, rho g = 1), ``matched_root`` ('active', 'passive' or 'double'
-    at repose), ``k_rel_error``, ``tilt_fe_deg`` (weighted mean in the wedge),
-    ``tilt_analytic_deg`` (``yield_tilt_deg`` of the matched root), and the
+    at repose; None when neither root is within ``match_rtol`` =
+    :data:`MATCH_RTOL`), ``k_rel_error`` (to the nearer root),
+    ``k_rel_error_to`` ({"active": ..., "passive": ...}), ``tilt_fe_deg``
+    (weighted mean in the wedge), ``tilt_analytic_deg`` (``yield_tilt_deg`` of
+    the matched root), ``tilt_analytic_deg_of`` (of both roots),
+    ``plastic_angle_deg`` (the surface-attached plastic run, which can be
+    wider than the wedge: see :func:`outer_wedge`, ``linear_rtol``), and the
     detail: ``depth_window``, ``slope_deg``, ``friction_deg``, ``fit``
     (residuals of the linear form, MC ratio), ``directions`` (spread,
     quantiles), ``wedge_sectors`` (per-sector plastic fractions),
@@ -836,9 +918,15 @@ def wedge_summary(run_dir, depth_window=None, sector_width_deg=2.0, threshold=0.
         "k_active": fit.k_active,
         "k_passive": fit.k_passive,
         "matched_root": fit.matched_root,
+        "match_rtol": MATCH_RTOL,
         "k_rel_error": fit.k_rel_error,
+        "k_rel_error_to": {"active": fit.rel_to_active, "passive": fit.rel_to_passive},
         "tilt_fe_deg": yd.tilt_mean_deg,
         "tilt_analytic_deg": yd.tilt_analytic_deg,
+        "tilt_analytic_deg_of": {root: wt.yield_tilt_deg(run.slope_deg, run.friction_deg, root)
+                                 for root in ("active", "passive")},
+        "plastic_angle_deg": region.plastic_angle_deg if region.n_points[0] >= 3 else None,
+        "linear_rtol": LINEAR_RTOL,
         "depth_window": list(window),
         "slope_deg": run.slope_deg,
         "friction_deg": run.friction_deg,

@@ -1,0 +1,127 @@
+"""Layered pouring: the layer-conforming mesh, the failure message of a layer, and the
+wedge detection when the whole apex region is plastic.
+
+Independent facts only: the layer interfaces are the lines y = H k/N - |x| tan(theta)
+(geometry, not the code under test), a synthetic field built from model.wedge_theory in
+the paper frame (r outward, z down, compression positive), converted to the FE frame
+(tension positive) by paper_to_fe.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, ROOT)
+
+from model import wedge_analysis as wa  # noqa: E402
+from model.wedge_theory import paper_to_fe, wedge_k, wedge_stress  # noqa: E402
+
+SLOPE, PHI = 20.0, 30.0
+
+
+# ------------------------------------------------------------------ the conforming mesh
+@pytest.mark.parametrize("half", [True, False])
+def test_layer_mesh_has_every_triangle_in_one_layer(half):
+    """No triangle of a mesh with layers = N straddles a layer interface: the signed
+    distance of its three vertices to every interface y = H k/N - |x| t has one sign."""
+    gmsh = pytest.importorskip("gmsh")
+    from meshes.pile import PileMeshSpec, build_pile_model
+
+    n, slope = 6, 25.0
+    spec = PileMeshSpec(slope_deg=slope, size=0.08, half=half, apex_size=0.02, surface_size=0.04, layers=n)
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("layers")
+        build_pile_model(spec)
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        xyz = np.zeros((int(tags.max()) + 1, 3))
+        xyz[tags.astype(int)] = coords.reshape(-1, 3)
+        _, _, nodes = gmsh.model.mesh.getElements(2)
+        tri = xyz[np.asarray(nodes[0], dtype=int).reshape(-1, 3)]
+    finally:
+        gmsh.finalize()
+    t = math.tan(math.radians(slope))
+    size = 0.02 * spec.height
+    crossing = 0
+    for k in range(1, n):
+        d = tri[..., 1] - (spec.height * k / n - np.abs(tri[..., 0]) * t)    # (cells, 3)
+        tol = 1e-9 * size
+        crossing += int(np.sum((d.max(axis=1) > tol) & (d.min(axis=1) < -tol)))
+    assert crossing == 0
+    # and the interfaces are resolved: some vertices lie on each of them
+    for k in range(1, n):
+        on = np.abs(xyz[:, 1] - (spec.height * k / n - np.abs(xyz[:, 0]) * t)) < 1e-9
+        assert on.sum() >= 4
+
+
+def test_layer_mesh_key_unchanged_without_layers():
+    """layers = 0 keeps the cache key of the plain pile mesh (existing meshes stay valid)."""
+    from meshes.pile import PileMeshSpec
+
+    plain = PileMeshSpec(slope_deg=20.0, size=0.05)
+    assert "layers" not in plain.canonical()
+    assert PileMeshSpec(slope_deg=20.0, size=0.05, layers=4).cache_key() != plain.cache_key()
+
+
+def test_layers_and_base_segments_are_refused():
+    from meshes.pile import MeshParameterError, PileMeshSpec
+
+    with pytest.raises(MeshParameterError, match="layers"):
+        PileMeshSpec(slope_deg=20.0, size=0.05, layers=3, base_segments=4)
+
+
+# ------------------------------------------------------------------ wedge detection
+def _points(n=80000, z_min=0.002, seed=1, slope=SLOPE):
+    rng = np.random.default_rng(seed)
+    zh = np.exp(rng.uniform(np.log(z_min), 0.0, n))
+    r = rng.uniform(0.0, 1.0, n) * zh / math.tan(math.radians(slope))
+    weight = zh**2 / n
+    return r, zh, weight
+
+
+def _drifting_run(root="active", wedge_deg=16.0, drift=0.5):
+    """Every point plastic; s = k u for psi_s < wedge_deg, and beyond it s = k u (1 + drift
+    (psi_s - wedge_deg) / 10 deg): the linear wedge only in the surface sector."""
+    k = getattr(wedge_k(SLOPE, PHI), root)
+    r, z, weight = _points()
+    s = wedge_stress(k, r, z, SLOPE)
+    psi = np.rad2deg(np.arctan2(z, r)) - SLOPE
+    s = s * (1.0 + drift * np.clip(psi - wedge_deg, 0.0, None) / 10.0)[:, None]
+    x, y, stress = paper_to_fe(r, z, s, 1.0, side=np.ones_like(r), szz=0.0)
+    return wa.run_from_arrays(np.stack([x, y], axis=1), stress, np.ones_like(r, dtype=bool), weight,
+                              SLOPE, PHI), k
+
+
+def test_wedge_stops_where_the_linear_form_stops_when_all_is_plastic():
+    run, k = _drifting_run()
+    region = wa.outer_wedge(run, (0.01, 0.05))
+    width = region.sector_edges_deg[1]
+    assert region.plastic_angle_deg == pytest.approx(90.0 - SLOPE)     # all plastic
+    # the drift reaches LINEAR_RTOL within one sector of 16 deg: cut there, not at 70 deg
+    assert 16.0 - width <= region.opening_angle_deg <= 16.0 + 2 * width
+    fit = wa.fit_k(run, region)
+    assert fit.matched_root == "active" and fit.k_rel_error < wa.LINEAR_RTOL
+    # the plastic sector alone (the former rule) mixes in the drifting field
+    wide = wa.fit_k(run, wa.outer_wedge(run, (0.01, 0.05), linear_rtol=None))
+    assert wide.k_rel_error > 5 * fit.k_rel_error
+
+
+def test_no_root_is_matched_beyond_the_tolerance():
+    """A linear field 10 % off the passive root in k_rr (and 60 % from the active one)
+    matches neither root; the distances to both are still reported."""
+    run, k = _drifting_run("passive", wedge_deg=90.0)
+    run.s[:, 0] *= 1.10
+    fit = wa.fit_k(run, wa.outer_wedge(run, (0.01, 0.05)))
+    expected = 0.10 * k[0] / np.linalg.norm(k)
+    assert fit.rel_to_passive == pytest.approx(expected, rel=1e-9)
+    assert fit.rel_to_passive > wa.MATCH_RTOL and fit.matched_root is None
+    summary = wa.wedge_summary(run)
+    assert summary["matched_root"] is None
+    assert summary["k_rel_error_to"]["passive"] == pytest.approx(expected, rel=1e-9)
+    assert summary["k_rel_error_to"]["active"] > 0.5
+    assert summary["tilt_analytic_deg"] is None
+    assert summary["tilt_analytic_deg_of"]["passive"] > 0 > summary["tilt_analytic_deg_of"]["active"]
