@@ -117,12 +117,12 @@ DOUBLE_ROOT_RTOL = 1e-9
 #: k that is neither is reported as such instead of being forced onto the nearer root.
 MATCH_RTOL = 0.05
 
-#: A sector joins the surface wedge only while its own k (fitted over that sector)
-#: stays within LINEAR_RTOL of the k of the surface sector: the wedge is where the
-#: stress is s = k u with ONE k, not merely where the points are at yield (a plastic
-#: apex region can span the whole pile while its stress drifts away from s = k u).
-#: Less than half of MATCH_RTOL, so that the sectors accepted cannot carry the fit
-#: from one verdict to the other by themselves.
+#: The surface wedge ends where the stress stops being s = k u with ONE k: the
+#: spread of the sector-by-sector k over the sector [0, psi), relative to |k|, must
+#: stay <= LINEAR_RTOL (a plastic apex region can span the whole pile
+#: while its stress drifts away from s = k u; see :func:`outer_wedge`). Less than half
+#: of MATCH_RTOL, so that a field accepted as linear is not one whose k could be on
+#: either side of the match tolerance because of the drift inside the sector.
 LINEAR_RTOL = 0.02
 
 
@@ -466,7 +466,7 @@ class WedgeRegion:
     axis_zone_deg: float
     resolved: bool
     plastic_angle_deg: float = float("nan")
-    sector_k_rel_to_surface: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    k_dispersion: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def mask(self, run: PileRun) -> np.ndarray:
         """Points of the detected wedge: in the depth window and 0 <= psi_s < opening angle."""
@@ -483,7 +483,7 @@ class WedgeRegion:
             "axis_zone_deg": self.axis_zone_deg,
             "resolved": self.resolved,
             "sector_edges_deg": self.sector_edges_deg,
-            "sector_k_rel_to_surface": self.sector_k_rel_to_surface,
+            "k_dispersion": self.k_dispersion,
             "plastic_fraction": self.fractions,
             "n_points": self.n_points,
         }
@@ -511,15 +511,30 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     plastic zone attached to the axis (reported, not part of the wedge).
     Empty sectors (F = NaN) end a run.
 
-    That plastic run alone (``plastic_angle_deg``) is not the wedge when the
-    whole apex region is at yield: the wedge is where the stress has the
-    linear form s = k u of the theory. So the run is also cut at the first
-    sector whose own least-squares k (:func:`fit_k` over the sector) is
-    farther than ``linear_rtol`` (relative, Euclidean norm of [k_rr, k_rz,
-    k_zz]) from the k of the surface sector (sector 0);
-    ``sector_k_rel_to_surface`` lists that distance per sector (NaN when a
-    sector holds fewer than ``min_points`` points below the surface).
-    ``linear_rtol = None`` switches the linear test off.
+    Sectors at the surface itself below the threshold do not end the run
+    while the cumulative plastic fraction from the surface, sum_{j<=i} (plastic
+    weight) / sum_{j<=i} (weight), has not yet passed the threshold: a sector
+    narrower than the surface elements holds only their outermost points, and
+    a poured pile's surface skin is partly a hair below yield. Once passed,
+    the run ends at the first sector with F_i <= threshold
+    (``plastic_angle_deg`` = its outer edge).
+
+    That plastic run alone is not the wedge when the whole apex region is at
+    yield: the wedge is where the stress has the linear form s = k u of the
+    theory, with one k. With k_i the least-squares k of sector i alone and
+    W_i = sum_{p in i} w_p u_p^2 its weight in a fit (:func:`fit_k`), the
+    spread of the sectors' k over [0, edge_{j+1}) is::
+
+        D_j = sqrt( sum_{i<=j} W_i ||k_i - kbar||^2 / (sum_{i<=j} W_i ||kbar||^2) ),
+        kbar = sum_{i<=j} W_i k_i / sum_{i<=j} W_i  (= the fit over the union)
+
+    (the part of the fit residual that a change of k across the sector
+    makes; the pointwise scatter of the FE stress inside a sector does not
+    enter). The opening angle is the outer edge of the widest [0, edge_{j+1})
+    inside the plastic run with D_j <= ``linear_rtol``, a sector j above the
+    threshold and a cumulative fraction above it (``k_dispersion[j]`` = D_j;
+    NaN beyond the plastic run). ``linear_rtol = None`` switches the linear
+    test off (the wedge is then the plastic run).
     """
     span = 90.0 - run.slope_deg
     n = max(1, int(round(span / float(sector_width_deg))))
@@ -534,40 +549,50 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     with np.errstate(invalid="ignore", divide="ignore"):
         frac = np.where(tot > 0, pls / np.where(tot > 0, tot, 1.0), np.nan)
     above = np.where(np.isfinite(frac), frac > threshold, False)
-    n_plastic = int(np.argmin(above)) if not above.all() else n
     n_axis = int(np.argmin(above[::-1])) if not above.all() else n
-    distance = np.full(n, np.nan)
+    # the surface-attached plastic run: it starts at the surface; sectors at the surface
+    # below the threshold are part of it until the cumulative fraction from the surface
+    # has passed the threshold (a surface skin that the sectors resolve only partly),
+    # after that it continues while each sector is above the threshold
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
+    n_plastic, passed = 0, False
+    for i in range(n):
+        if not np.isfinite(frac[i]):
+            break
+        if passed and not above[i]:
+            break
+        passed = passed or cumulative[i] > threshold
+        n_plastic = i + 1
+    if not passed:
+        n_plastic = 0
     n_surf = n_plastic
+    dispersion = np.full(n, np.nan)   # spread of the sectors' k over [0, edge i+1)
     if n_plastic > 0 and linear_rtol is not None:
-        window = m
-        k_sector = []
+        n_surf = 0
+        below = m & (run.u > 0)
+        sector_of = np.clip(np.digitize(run.psi_s, edges) - 1, 0, n - 1)
+        k_sector, w_sector = np.full((n_plastic, 3), np.nan), np.zeros(n_plastic)
         for i in range(n_plastic):
-            sector = window & (run.psi_s >= edges[i]) & ((run.psi_s < edges[i + 1]) | (i == n - 1))
-            k_sector.append(_least_squares_k(run, sector, min_points))
-        k_surface = k_sector[0]
-        if k_surface is None:
-            n_surf = 0
-        else:
-            for i, k_i in enumerate(k_sector):
-                if k_i is not None:
-                    distance[i] = float(np.linalg.norm(k_i - k_surface) / np.linalg.norm(k_surface))
-            n_surf = next((i for i in range(n_plastic) if not (distance[i] <= linear_rtol)), n_plastic)
+            sel = below & (sector_of == i)
+            if sel.sum() >= min_points:
+                w_u = run.weight[sel] * run.u[sel]
+                w_sector[i] = float(np.sum(w_u * run.u[sel]))
+                k_sector[i] = w_u @ run.s[sel] / w_sector[i]
+        for i in range(n_plastic):
+            ok = np.isfinite(k_sector[: i + 1, 0])
+            if not ok.any():
+                continue
+            ks, ws = k_sector[: i + 1][ok], w_sector[: i + 1][ok]
+            k_all = ws @ ks / ws.sum()
+            dispersion[i] = float(math.sqrt(ws @ np.sum((ks - k_all) ** 2, axis=1) / (ws.sum() * k_all @ k_all)))
+            if dispersion[i] <= linear_rtol and cumulative[i] > threshold and above[i]:
+                n_surf = i + 1
     return WedgeRegion(depth_window=tuple(float(v) for v in depth_window), sector_edges_deg=edges,
                        fractions=frac, n_points=cnt, threshold=float(threshold), exists=n_surf > 0,
                        opening_angle_deg=float(edges[n_surf]), axis_zone_deg=float(span - edges[n - n_axis]),
                        resolved=bool(np.all(cnt >= min_points)), plastic_angle_deg=float(edges[n_plastic]),
-                       sector_k_rel_to_surface=distance)
-
-
-def _least_squares_k(run: PileRun, mask, min_points=3):
-    """k = sum w u s / sum w u^2 over the points of ``mask`` below the surface (u > 0),
-    the least-squares k of s = k u (see :func:`fit_k`); None with fewer than
-    ``min_points`` points."""
-    mask = mask & (run.u > 0)
-    if mask.sum() < min_points:
-        return None
-    w, u = run.weight[mask], run.u[mask]
-    return (w * u) @ run.s[mask] / np.sum(w * u * u)
+                       k_dispersion=dispersion)
 
 
 # --------------------------------------------------------------------------
