@@ -911,13 +911,23 @@ class ElastoplasticSolver:
                     aim, stall=self.settings.stall_iterations if non_associated else 0)
             record = StepRecord(aim, iterations, [float(n) for n in norms], ok, reason, load=load)
             rounds = 0
-            while (not ok and homogeneous and not direct and rounds < self.settings.max_step_cuts
-                   and reason.startswith("no convergence") and norms[-1] < 0.5 * norms[0]):
+            # a layer of a pour at (or near) its limit state: Newton converges only linearly
+            # (at repose the fresh top layer is a strip that can slide; with the active set
+            # fixed the line search takes alpha = 1/2 at every iteration, the signature of a
+            # singular Jacobian at the solution), and a smaller step is as hard, so Newton
+            # continues from where it stopped while each round at least halves the residual
+            layer_step = self.construction and load == "probe"
+            round_start = norms[0] if norms else math.inf
+            while (not ok and (homogeneous or layer_step) and not direct and rounds < self.settings.max_step_cuts
+                   and reason.startswith("no convergence")
+                   and norms[-1] < 0.5 * (norms[0] if homogeneous else round_start)):
                 # homogeneous problem: a smaller increment is the same problem scaled, so a
                 # step cut cannot help; Newton continues from where it stopped while it progresses
                 rounds += 1
+                round_start = norms[-1]
+                why = "homogeneous problem" if homogeneous else "layer step converging linearly"
                 self.log(f"  {label} {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
-                         "homogeneous problem: Newton continues")
+                         f"{why}: Newton continues")
                 ok, more, more_norms, reason = self._newton(aim, restart=False)
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
                 record = StepRecord(aim, record.iterations + more, norms, ok, reason, load=load)
