@@ -125,3 +125,52 @@ def test_no_root_is_matched_beyond_the_tolerance():
     assert summary["k_rel_error_to"]["active"] > 0.5
     assert summary["tilt_analytic_deg"] is None
     assert summary["tilt_analytic_deg_of"]["passive"] > 0 > summary["tilt_analytic_deg_of"]["active"]
+
+
+# ------------------------------------------------------------------ the family of near-surface states
+def test_family_members_are_in_equilibrium_and_the_roots_are_members():
+    """s = k(K) u satisfies d_r s_rr + d_z s_rz = 0 and d_r s_rz + d_z s_zz = 1 (rho g = 1,
+    u = z - r t) for every K, and K_a, K_p give wedge_theory's two roots (closed form)."""
+    from model import root_selection as rs
+
+    t = math.tan(math.radians(SLOPE))
+    for ratio in (0.1, 0.63, 1.0, 2.7, 5.0):
+        k_rr, k_rz, k_zz = rs.family_k(ratio, SLOPE)
+        assert k_rr * (-t) + k_rz == pytest.approx(0.0, abs=1e-12)
+        assert k_rz * (-t) + k_zz == pytest.approx(1.0, abs=1e-12)
+    roots = wedge_k(SLOPE, PHI)
+    ratios = rs.root_ratios(SLOPE, PHI)
+    np.testing.assert_allclose(rs.family_k(ratios["active"], SLOPE), roots.active, atol=1e-12)
+    np.testing.assert_allclose(rs.family_k(ratios["passive"], SLOPE), roots.passive, atol=1e-12)
+    # between the roots the family is below yield, outside above it
+    mob = rs.family_mobilisation([0.5 * ratios["active"], np.sqrt(ratios["active"] * ratios["passive"]),
+                                  2.0 * ratios["passive"]], SLOPE, PHI)
+    assert mob[0] > 1 and mob[1] < 1 and mob[2] > 1
+
+
+def test_switch_on_field_is_in_equilibrium_and_free_on_the_flank():
+    from model import root_selection as rs
+
+    t = math.tan(math.radians(SLOPE))
+    r, z, h = 0.3, 0.5, 1e-6
+    s = lambda r_, z_: rs.switch_on_elastic_stress(np.array([r_]), np.array([z_]), SLOPE)[0]
+    d_r = (s(r + h, z) - s(r - h, z)) / (2 * h)
+    d_z = (s(r, z + h) - s(r, z - h)) / (2 * h)
+    assert d_r[0] + d_z[1] == pytest.approx(0.0, abs=1e-8)
+    assert d_r[1] + d_z[2] == pytest.approx(1.0, abs=1e-8)
+    # traction on the flank z = r t (normal n ~ (t, -1)) vanishes
+    rs_, zs = 0.7, 0.7 * t
+    srr, srz, szz = s(rs_, zs)
+    assert srr * t - srz == pytest.approx(0.0, abs=1e-12) and srz * t - szz == pytest.approx(0.0, abs=1e-12)
+
+
+def test_bonded_layer_ratio_from_the_elastic_stiffness():
+    """eps_nn only (eps_tt = eps_out = 0): sigma_tt / sigma_nn from the material's own C."""
+    from model import root_selection as rs
+    from model.material import MohrCoulomb
+
+    for nu in (0.2, 0.3, 0.45):
+        stiffness = MohrCoulomb(E=1000.0, nu=nu, cohesion=0.0, friction_deg=30.0,
+                                dilatancy_deg=30.0).elastic_stiffness()
+        sigma = stiffness @ np.array([0.0, 1e-3, 0.0, 0.0])   # x = t, y = n: [stt, snn, sout, stn]
+        assert sigma[0] / sigma[1] == pytest.approx(rs.bonded_layer_ratio(nu), rel=1e-12)

@@ -1,0 +1,125 @@
+r"""What selects the root of the outer wedge: the family of near-surface states.
+
+Frames and signs. Paper frame (as :mod:`model.wedge_theory`): r outward from the axis,
+z DOWN from the apex, COMPRESSION positive, rho g = 1, stress triples
+``[s_rr, s_rz, s_zz]``; u = z - r tan(theta) >= 0 is the vertical depth below the right
+flank. The slope frame at the flank: t = (cos theta, sin theta) along the surface (down
+and outward), n = (-sin theta, cos theta) the inward normal (into the pile), so
+sigma_tt = t.S.t, sigma_nn = n.S.n, sigma_nt = n.S.t.
+
+The family. Every stress that is linear in u, s = k u, in equilibrium under gravity and
+free of traction on the flank has (infinite-slope statics: the normal depth is
+d = u cos theta)::
+
+    sigma_nn = u cos^2 theta,   sigma_nt = u sin theta cos theta,   sigma_tt = K u cos^2 theta,
+
+with ONE free number, the slope-frame lateral ratio K = sigma_tt / sigma_nn. In the
+paper frame this is k_rz = tan(theta) k_rr, k_zz = 1 + tan^2(theta) k_rr (the relations
+of :func:`model.wedge_theory.wedge_k`). The Mohr-Coulomb criterion (c = 0) holds on the
+family at two values of K, the active root K_a (low along-slope stress) and the passive
+root K_p (high); for K_a < K < K_p the state is below yield. So a loading that builds
+the near-surface stress elastically until yield selects the root on the side where its
+elastic K leaves (K_a, K_p):
+
+* a layer bonded to an unyielding substrate and loaded by its own weight (plane strain,
+  eps_tt = 0 along the slope): K = nu / (1 - nu) (:func:`bonded_layer_ratio`);
+* the elastic pile switched on at once, near the apex: the linear field
+  sigma_zz = z/2, sigma_rz = r/2, sigma_rr = z cot^2(theta)/2
+  (:func:`switch_on_elastic_stress`; it is in equilibrium, traction free on the flanks
+  and compatible), whose stress at the flank is a uniaxial compression along the slope
+  of z / (2 sin^2 theta): its K = sigma_tt / sigma_nn grows without bound as u -> 0.
+
+The FE side (:func:`near_surface_ratio`) measures K of a run's stress in a surface
+sector, so these statements are tested on the model's own runs.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import wedge_theory as wt
+
+__all__ = ["slope_frame", "lateral_ratio", "family_k", "root_ratios", "bonded_layer_ratio",
+           "switch_on_elastic_stress", "family_mobilisation", "near_surface_ratio"]
+
+
+def slope_frame(s, slope_deg: float) -> np.ndarray:
+    """[sigma_tt, sigma_nt, sigma_nn] of paper-frame triples ``s`` (..., 3) =
+    [s_rr, s_rz, s_zz] (compression positive), t along the flank, n inward."""
+    s = np.asarray(s, dtype=float)
+    th = math.radians(slope_deg)
+    c, si = math.cos(th), math.sin(th)
+    rr, rz, zz = s[..., 0], s[..., 1], s[..., 2]
+    tt = c * c * rr + 2 * si * c * rz + si * si * zz
+    nn = si * si * rr - 2 * si * c * rz + c * c * zz
+    nt = -si * c * rr + (c * c - si * si) * rz + si * c * zz
+    return np.stack([tt, nt, nn], axis=-1)
+
+
+def lateral_ratio(s, slope_deg: float):
+    """K = sigma_tt / sigma_nn of paper-frame triples (the family parameter)."""
+    f = slope_frame(s, slope_deg)
+    return f[..., 0] / f[..., 2]
+
+
+def family_k(ratio, slope_deg: float) -> np.ndarray:
+    """Paper-frame k = [k_rr, k_rz, k_zz] of the family member with lateral ratio K:
+    sigma_tt = K cos^2, sigma_nt = sin cos, sigma_nn = cos^2 (per unit u), rotated back."""
+    th = math.radians(slope_deg)
+    c, si = math.cos(th), math.sin(th)
+    ratio = np.asarray(ratio, dtype=float)
+    tt, nt, nn = ratio * c * c, si * c + 0 * ratio, c * c + 0 * ratio
+    # S = tt t t^T + nn n n^T + nt (n t^T + t n^T), t = (c, si), n = (-si, c)
+    rr = tt * c * c + nn * si * si - 2 * nt * si * c
+    rz = tt * c * si - nn * si * c + nt * (c * c - si * si)
+    zz = tt * si * si + nn * c * c + 2 * nt * si * c
+    return np.stack([rr, rz, zz], axis=-1)
+
+
+def root_ratios(slope_deg: float, friction_deg: float) -> dict:
+    """{"active": K_a, "passive": K_p} of the two roots of ``wedge_theory.wedge_k``."""
+    roots = wt.wedge_k(slope_deg, friction_deg)
+    return {"active": float(lateral_ratio(roots.active, slope_deg)),
+            "passive": float(lateral_ratio(roots.passive, slope_deg))}
+
+
+def bonded_layer_ratio(nu: float) -> float:
+    """K of a thin elastic layer on an unyielding slope under its own weight, plane
+    strain: eps_tt = eps_out-of-plane = 0 gives sigma_tt = nu / (1 - nu) sigma_nn."""
+    if not 0.0 <= nu < 0.5:
+        raise ValueError(f"Poisson's ratio must be in [0, 0.5), got {nu!r}")
+    return nu / (1.0 - nu)
+
+
+def switch_on_elastic_stress(r, z, slope_deg: float) -> np.ndarray:
+    """The linear elastic near-apex field of the pile switched on at once, paper frame,
+    compression positive, rho g = 1: [z cot^2(theta) / 2, r / 2, z / 2]."""
+    r, z = np.asarray(r, dtype=float), np.asarray(z, dtype=float)
+    cot = 1.0 / math.tan(math.radians(slope_deg))
+    return np.stack([0.5 * z * cot * cot, 0.5 * r, 0.5 * z], axis=-1)
+
+
+def family_mobilisation(ratio, slope_deg: float, friction_deg: float):
+    """m / sin(phi) of the family member with lateral ratio K (1 = at yield), with
+    m = sqrt((s_rr - s_zz)^2 + 4 s_rz^2) / (s_rr + s_zz) (the paper's eq. 1)."""
+    return wt.mohr_coulomb_ratio(family_k(ratio, slope_deg), friction_deg)
+
+
+def near_surface_ratio(run, depth_window=(0.01, 0.05), sector_deg=None) -> dict:
+    """K of an FE run's stress in the surface sector psi_s < ``sector_deg`` of a depth
+    window (``run``: a :class:`model.wedge_analysis.PileRun`; paper frame): the
+    least-squares k of s = k u there (weights w u, as ``wedge_analysis.fit_k``) and its
+    K; also the weighted median of the pointwise K. ``sector_deg`` None: 10 degrees."""
+    sector_deg = 10.0 if sector_deg is None else float(sector_deg)
+    m = run.depth_mask(depth_window) & (run.psi_s < sector_deg) & (run.u > 0)
+    if m.sum() < 3:
+        return {"K_fit": float("nan"), "K_median": float("nan"), "n_points": int(m.sum())}
+    w, u, s = run.weight[m], run.u[m], run.s[m]
+    k = (w * u) @ s / np.sum(w * u * u)
+    pointwise = lateral_ratio(s, run.slope_deg)
+    order = np.argsort(pointwise)
+    cw = np.cumsum(w[order]) / np.sum(w)
+    median = float(pointwise[order][min(np.searchsorted(cw, 0.5), len(order) - 1)])
+    return {"K_fit": float(lateral_ratio(k, run.slope_deg)), "K_median": median, "k_fit": k,
+            "mobilisation_fit": float(wt.mohr_coulomb_ratio(k, run.friction_deg)), "n_points": int(m.sum())}
