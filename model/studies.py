@@ -59,3 +59,72 @@ def analytic_tilt_curve(friction_deg: float, slopes_deg) -> dict:
     lower end further from the axis), from ``wedge_theory.yield_tilt_deg``."""
     return {root: [wedge_theory.yield_tilt_deg(s, friction_deg, root=root) for s in slopes_deg]
             for root in ("active", "passive")}
+
+
+# ------------------------------------------------------------------ layered pouring
+#: numbers of layers and slopes of the pouring study (phi = 30 deg; 30 deg is the repose)
+POUR_LAYERS = (1, 5, 10, 20, 40)
+POUR_SLOPES = (20.0, 25.0, 30.0)
+
+
+def pour_run(slope_deg: float, layers: int, *extra: str) -> tuple[str, tuple]:
+    """(scene, overrides) of a pile poured in ``layers`` layers at ``slope_deg`` (c = 0,
+    psi = phi = 30; the at-repose scene at 30 deg, the below-repose one otherwise), one
+    load step per layer; ``extra`` appended (e.g. the filler stiffness)."""
+    scene = "at-repose" if slope_deg == 30.0 else "below-repose"
+    slope = () if slope_deg in (20.0, 30.0) else (f"geometry.slope_deg={slope_deg:g}",)
+    if layers == 1:
+        # one layer is the switch-on loading (tests/test_effects.py): in one step per layer
+        layering = ("loading.steps=1",)
+    else:
+        layering = ('effects=["gravity", "plasticity", "construction"]', "construction.mode=layers",
+                    f"construction.layers={layers}", "construction.steps_per_layer=1")
+    return scene, (*slope, *layering, *extra)
+
+
+def pour_row(folder) -> dict:
+    """The numbers of one poured pile (paper frame, compression positive), from its
+    summary.json: convergence (and the failure message), cost, and the wedge checks of
+    ``wedge_analysis.wedge_summary`` in the near-apex window: the distance of k to each
+    root, the matched root (None beyond ``wedge_analysis.MATCH_RTOL``), the tilt against
+    both roots, the width of the surface wedge and of the surface plastic run, the
+    plastic area fraction, and the outer self-similarity: the profile change D between
+    the resolved depths nearest 0.01 H and 0.05 H (see ``wedge_analysis.self_similarity``)."""
+    import pathlib
+
+    import numpy as np
+
+    summary = json.loads((pathlib.Path(folder) / "summary.json").read_text())
+    wedge = summary.get("wedge") or {}
+    to = wedge.get("k_rel_error_to") or {}
+    tilt_of = wedge.get("tilt_analytic_deg_of") or {}
+    outer = wedge.get("outer_self_similarity") or {}
+    d_outer = None
+    if outer.get("depths") and outer.get("pairwise"):
+        depths = np.asarray(outer["depths"], dtype=float)
+        pair = np.asarray([[np.nan if v is None else v for v in row] for row in outer["pairwise"]])
+        a, b = (int(np.argmin(np.abs(np.log(depths / z)))) for z in (0.01, 0.05))
+        d_outer = None if not np.isfinite(pair[a, b]) else float(pair[a, b])
+    tilt = wedge.get("tilt_fe_deg")
+    construction = summary.get("construction") or {}
+    return {
+        "converged": summary["converged"],
+        "failure": (summary.get("failure") or {}).get("message"),
+        "layers": len(construction.get("layers", [])) or 1,
+        "cells": summary["mesh"]["cells"],
+        "time_s": summary["timing_s"]["run_total"],
+        "newton_iterations": summary["newton_iterations_total"],
+        "plastic_fraction": summary["plastic_fraction"],
+        "exists": wedge.get("exists"),
+        "opening_angle_deg": wedge.get("opening_angle_deg"),
+        "plastic_angle_deg": wedge.get("plastic_angle_deg"),
+        "matched_root": wedge.get("matched_root"),
+        "k_rel_to_active": to.get("active"),
+        "k_rel_to_passive": to.get("passive"),
+        "tilt_fe_deg": tilt,
+        "tilt_error_active_deg": None if tilt is None else tilt - tilt_of["active"],
+        "tilt_error_passive_deg": None if tilt is None else tilt - tilt_of["passive"],
+        "outer_profile_change": d_outer,
+        "outer_self_similar_range": outer.get("depth_range"),
+        "run": str(folder),
+    }

@@ -344,7 +344,9 @@ def test_one_layer_is_switch_on(tmp_path):
 
 def test_pouring_in_layers_changes_the_stresses_and_only_maps_placed_points(tmp_path):
     switch, a = _run("below-repose", [], tmp_path, "switch")
-    layered, b = _run("below-repose", LAYERS + ["construction.layers=3"], tmp_path, "three")
+    # (on the switch-on run's mesh, so that the stresses compare point by point)
+    layered, b = _run("below-repose", LAYERS + ["construction.layers=3", "construction.conforming_mesh=false"],
+                      tmp_path, "three")
     assert layered["converged"] and layered["equilibrium"]["relative_error"] < 1e-8
     placed = [layer["points_placed"] for layer in layered["construction"]["layers"]]
     assert sum(placed) == switch["mesh"]["quadrature_points"] and all(p > 0 for p in placed)

@@ -174,3 +174,39 @@ def test_bonded_layer_ratio_from_the_elastic_stiffness():
                                 dilatancy_deg=30.0).elastic_stiffness()
         sigma = stiffness @ np.array([0.0, 1e-3, 0.0, 0.0])   # x = t, y = n: [stt, snn, sout, stn]
         assert sigma[0] / sigma[1] == pytest.approx(rs.bonded_layer_ratio(nu), rel=1e-12)
+
+
+# ------------------------------------------------------------------ runs (tiny meshes)
+TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
+LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]
+
+
+def _run(overrides, tmp_path, tag, scene_name="below-repose"):
+    from model.run import run_scene
+    from model.scene import load_scene
+
+    return run_scene(load_scene(scene_name, TINY + list(overrides)), tmp_path / tag)
+
+
+def test_a_failing_layer_is_named_with_its_layer_load_factor(tmp_path):
+    """One Newton iteration and no step cut cannot place a layer: the failure names the
+    layer and the load factor of that layer, and says nothing of a probe."""
+    summary = _run(LAYERS + ["construction.layers=3", "solver.max_iterations=1", "solver.max_step_cuts=0"],
+                   tmp_path, "fails")
+    assert summary["converged"] is False
+    message = summary["failure"]["message"]
+    assert message.startswith("layer 1/3 (pile height 0.333 H): Newton failed at layer load factor 0.5")
+    assert "probe" not in message
+
+
+def test_elastic_pour_differs_from_elastic_switch_on_and_is_in_equilibrium(tmp_path):
+    """Linear elasticity remembers the construction too: each layer's weight is carried by
+    the pile under it only. Same (plain) mesh for both; both balance the weight."""
+    poured = _run(['effects=["gravity", "construction"]', "construction.mode=layers", "construction.layers=4",
+                   "construction.conforming_mesh=false"], tmp_path, "elastic-pour")
+    switch = _run(['effects=["gravity"]'], tmp_path, "elastic-switch")
+    assert poured["converged"] and poured["equilibrium"]["relative_error"] < 1e-8
+    assert poured["work"]["return_map_points"] == 0 and len(poured["construction"]["layers"]) == 4
+    assert poured["mesh"]["cells"] == switch["mesh"]["cells"]
+    sa, sb = (np.load(tmp_path / tag / "stress_qp.npz")["stress"] for tag in ("elastic-switch", "elastic-pour"))
+    assert np.linalg.norm(sa - sb) > 0.05 * np.linalg.norm(sa)
