@@ -8,6 +8,7 @@ chapters:
   - file: 03-below-repose
   - file: 04-at-repose
   - file: 05-scaling-form
+  - file: root-selection
   - file: 06-hard-cases
   - file: 07-experiments
   - file: 08-accuracy-cost

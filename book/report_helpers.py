@@ -801,6 +801,8 @@ POUR = {
 #: the elastic range (K_a, K_p) at 20 degrees)
 POUR_POISSON_TEST = 0.45
 POUR_CHAPTER = "root"
+#: overrides of the pour on the plain (non-conforming) mesh
+POUR_PLAIN_MESH = ("construction.conforming_mesh=false", "solver.max_step_cuts=1")
 
 
 def pour_settings() -> dict:
@@ -822,6 +824,9 @@ def _pour_runs(settings) -> list:
              ("below-repose", (*POUR_MESH, *elastic_pour)),
              ("below-repose", (*POUR_MESH, *elastic_pour, f"material.nu={POUR_POISSON_TEST:g}")),
              studies.pour_run(20.0, n, *POUR_MESH, f"material.nu={POUR_POISSON_TEST:g}")]
+    # the cause of the former failures: the same pour at repose on the plain mesh (layers of
+    # whole cells by centroid, staircase surfaces), one step cut so that it stops quickly
+    runs.append(studies.pour_run(30.0, 5, *POUR_MESH, *POUR_PLAIN_MESH))
     unique = []
     for run_ in runs:
         if run_ not in unique:
