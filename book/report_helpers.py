@@ -841,7 +841,8 @@ def pour(slope_deg: float, layers: int, *extra: str) -> pathlib.Path:
     """Folder of the pile poured at ``slope_deg`` in ``layers`` layers (registered run)."""
     from model import studies
 
-    return run(*studies.pour_run(slope_deg, layers, *POUR_MESH, *extra))
+    scene, overrides_ = studies.pour_run(slope_deg, layers, *POUR_MESH, *extra)
+    return run(scene, *overrides_)
 
 
 def elastic_runs(nu=None) -> dict:

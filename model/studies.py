@@ -107,6 +107,7 @@ def pour_row(folder) -> dict:
         d_outer = None if not np.isfinite(pair[a, b]) else float(pair[a, b])
     tilt = wedge.get("tilt_fe_deg")
     construction = summary.get("construction") or {}
+    spread = [v for v in ((wedge.get("wedge_sectors") or {}).get("k_dispersion") or [])[1:] if v is not None]
     return {
         "converged": summary["converged"],
         "failure": (summary.get("failure") or {}).get("message"),
@@ -125,6 +126,9 @@ def pour_row(folder) -> dict:
         "tilt_error_active_deg": None if tilt is None else tilt - tilt_of["active"],
         "tilt_error_passive_deg": None if tilt is None else tilt - tilt_of["passive"],
         "outer_profile_change": d_outer,
+        # the smallest spread of the sector-by-sector k over [0, psi) of the surface run
+        # (wedge_analysis.outer_wedge): above LINEAR_RTOL, no linear wedge is detected
+        "k_spread_min": min(spread) if spread else None,
         "outer_self_similar_range": outer.get("depth_range"),
         "run": str(folder),
     }

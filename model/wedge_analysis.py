@@ -490,7 +490,7 @@ class WedgeRegion:
 
 
 def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_deg=2.0,
-                threshold=0.5, min_points=3, linear_rtol=LINEAR_RTOL) -> WedgeRegion:
+                threshold=0.5, min_points=3, linear_rtol=LINEAR_RTOL, max_gap=2) -> WedgeRegion:
     r"""Plastic sector attached to the free surface, within a depth window.
 
     Around the apex, the angle from the free surface towards the axis is
@@ -516,8 +516,12 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     weight) / sum_{j<=i} (weight), has not yet passed the threshold: a sector
     narrower than the surface elements holds only their outermost points, and
     a poured pile's surface skin is partly a hair below yield. Once passed,
-    the run ends at the first sector with F_i <= threshold
-    (``plastic_angle_deg`` = its outer edge).
+    the run ends before the first ``max_gap`` consecutive sectors with
+    F_i <= threshold (default 2: one sector below the threshold, which holds
+    only a dozen points when the sectors are narrower than the elements, does
+    not end it; ``max_gap = 1`` ends the run at the first such sector);
+    ``plastic_angle_deg`` is the outer edge of its last sector above the
+    threshold.
 
     That plastic run alone is not the wedge when the whole apex region is at
     yield: the wedge is where the stress has the linear form s = k u of the
@@ -556,12 +560,16 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     # after that it continues while each sector is above the threshold
     with np.errstate(invalid="ignore", divide="ignore"):
         cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
-    n_plastic, passed = 0, False
+    n_plastic, passed, gap = 0, False, 0
     for i in range(n):
+        if passed and not above[i]:
+            gap += 1
+            if gap >= max_gap:
+                break
+            continue
         if not np.isfinite(frac[i]):
             break
-        if passed and not above[i]:
-            break
+        gap = 0
         passed = passed or cumulative[i] > threshold
         n_plastic = i + 1
     if not passed:
