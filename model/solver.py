@@ -497,9 +497,10 @@ class ElastoplasticSolver:
         """Return map at the placed points only; the material not yet placed is a soft
         elastic filler, sigma = sigma_n + s C (eps - eps_n), s = ``filler_stiffness`` (default
         SOFT_FILLER = 1e-4): it carries almost no load and hardly constrains the placed
-        layers. Smaller s is closer to empty space, but Newton then fails (measured: 1e-5
-        on a 1k-cell pile) where unconfined surface points at the cone apex, whose tangent
-        vanishes, border the filler; chapter 7 of the book shows the effect of s."""
+        layers; smaller s is closer to empty space. On a mesh that conforms to the layers
+        (``PileMeshSpec.layers``) each layer's free surface is straight at the slope; on a
+        plain mesh the layers are staircases of whole cells whose steeper facets lean on the
+        filler. The book's chapter "What selects the root" measures the effect of s."""
         placed = self.placed.reshape(-1)
         flat = trial.reshape(-1, 4)
         stress = np.empty_like(flat)
