@@ -786,9 +786,12 @@ def _main(argv):
 # piles poured in layers (model.studies.pour_run), the filler-stiffness study and the
 # elastic states that explain the root. Kept in this one block.
 
-#: the pour meshes: the scene's apex (0.005 H) and surface (0.015 H) sizes, far field 0.06 H
-#: (the near-apex window is the same as on the default meshes; the far field is coarser)
-POUR_MESH = ("mesh.size=0.06",)
+#: the pour meshes, full build: apex 0.0025 H (half the scenes'; the layers of N = 40 are
+#: then more than 3 elements thick at 0.03 H), the scene's surface size 0.015 H, far field
+#: 0.06 H; QUICK build: its own coarse meshes with the far field 0.06 H
+POUR_MESH_FULL = ("mesh.size=0.06", "mesh.apex_size=0.0025")
+POUR_MESH_QUICK = ("mesh.size=0.06",)
+POUR_MESH = POUR_MESH_QUICK if quick() else POUR_MESH_FULL
 #: the pour study of each build mode: slopes, numbers of layers, the filler study (layers,
 #: stiffnesses; 1e-4 is the default and a run of the main study), the Poisson test
 POUR = {
