@@ -511,17 +511,16 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     plastic zone attached to the axis (reported, not part of the wedge).
     Empty sectors (F = NaN) end a run.
 
-    Sectors at the surface itself below the threshold do not end the run
-    while the cumulative plastic fraction from the surface, sum_{j<=i} (plastic
-    weight) / sum_{j<=i} (weight), has not yet passed the threshold: a sector
-    narrower than the surface elements holds only their outermost points, and
-    a poured pile's surface skin is partly a hair below yield. Once passed,
-    the run ends before the first ``max_gap`` consecutive sectors with
-    F_i <= threshold (default 2: one sector below the threshold, which holds
-    only a dozen points when the sectors are narrower than the elements, does
-    not end it; ``max_gap = 1`` ends the run at the first such sector);
+    Sectors in the skin, within one element of the surface (the median
+    element size sqrt(6 w) of the window's points as an angle at the window's
+    mid depth sqrt(z_lo z_hi)), do not end the run while they are below the
+    threshold: a sector narrower than the surface elements holds only their
+    outermost points. Beyond the skin, after a first sector above the
+    threshold, the run ends before the first ``max_gap`` consecutive sectors with F_i <=
+    threshold (default 2: one such sector, which holds only a dozen points
+    when the sectors are narrower than the elements, does not end it);
     ``plastic_angle_deg`` is the outer edge of its last sector above the
-    threshold.
+    threshold, and the run must be above the threshold as a whole.
 
     That plastic run alone is not the wedge when the whole apex region is at
     yield: the wedge is where the stress has the linear form s = k u of the
@@ -554,25 +553,30 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
         frac = np.where(tot > 0, pls / np.where(tot > 0, tot, 1.0), np.nan)
     above = np.where(np.isfinite(frac), frac > threshold, False)
     n_axis = int(np.argmin(above[::-1])) if not above.all() else n
-    # the surface-attached plastic run: it starts at the surface; sectors at the surface
-    # below the threshold are part of it until the cumulative fraction from the surface
-    # has passed the threshold (a surface skin that the sectors resolve only partly),
-    # after that it continues while each sector is above the threshold
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
-    n_plastic, passed, gap = 0, False, 0
+    # the surface-attached plastic run. Its first sectors, within one element of the
+    # surface (the skin), may be partly below the threshold: a sector narrower than the
+    # surface elements holds only their outermost points. Element size from the
+    # quadrature weights (3 points per P2 cell: area ~ 3 w, size ~ sqrt(2 area)), as an
+    # angle at the window's mid depth
+    sizes = np.sqrt(6.0 * w)
+    z_mid = math.sqrt(max(depth_window[0], 1e-12) * depth_window[1]) * run.height
+    skin_deg = math.degrees(float(np.median(sizes)) / z_mid) if sizes.size else 0.0
+    n_skin = min(n, int(math.ceil(skin_deg / (edges[1] - edges[0]) - 1e-9)))
+    n_plastic, gap, seen = 0, 0, False
     for i in range(n):
-        if passed and not above[i]:
-            gap += 1
-            if gap >= max_gap:
-                break
-            continue
         if not np.isfinite(frac[i]):
             break
-        gap = 0
-        passed = passed or cumulative[i] > threshold
-        n_plastic = i + 1
-    if not passed:
+        if above[i]:
+            seen, gap, n_plastic = True, 0, i + 1
+            continue
+        if i < n_skin:
+            continue
+        gap += 1
+        if gap >= max_gap or not seen:
+            break
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
+    if n_plastic == 0 or not cumulative[n_plastic - 1] > threshold:
         n_plastic = 0
     n_surf = n_plastic
     dispersion = np.full(n, np.nan)   # spread of the sectors' k over [0, edge i+1)
