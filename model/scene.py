@@ -123,6 +123,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "layers": (int, lambda x: 1 <= x <= 50, "an integer in [1, 50]"),
         "steps_per_layer": (int, lambda x: 1 <= x <= 100, "an integer in [1, 100]"),
         "filler_stiffness": (float, lambda x: 1e-8 <= x <= 1e-1, "in [1e-8, 0.1] (relative to E)"),
+        "conforming_mesh": (bool, None, "true or false"),
     },
     "domain": {
         "msh": (str, lambda x: x.endswith(".msh"), "a path to a gmsh .msh file"),
@@ -217,6 +218,8 @@ MEANINGS = {
     "construction.layers": "N, the number of layers (mode = layers)",
     "construction.steps_per_layer": "increments that ramp each new layer's weight (mode = layers)",
     "construction.filler_stiffness": "stiffness of the material not yet placed, relative to C (mode = layers)",
+    "construction.conforming_mesh": "true: the mesh follows the layer surfaces (each a chain of element edges); "
+                                    "false: the plain mesh, layers made of whole cells by centroid (mode = layers)",
     "domain.msh": "a gmsh .msh file with physical groups (instead of a pile)",
 }
 #: the free-form sections, documented beside the schema (checked by their own functions)
@@ -232,7 +235,8 @@ FREE_MEANINGS = {
 SECTION_DEFAULTS = {"probe.radius": 0.02, "probe.direction_deg": 90.0, "probe.steps": 4,
                     "basal_segment.direction": "vertical", "basal_segment.steps": 8,
                     "construction.mode": "switch-on", "construction.layers": 5, "construction.steps_per_layer": 2,
-                    "construction.filler_stiffness": 1e-4, "loading.mode": "steps",
+                    "construction.filler_stiffness": 1e-4, "construction.conforming_mesh": True,
+                    "loading.mode": "steps",
                     "loading.collapse_load": "gravity", "loading.collapse_rtol": 1e-2,
                     "loading.initial_factor": 1.0, "loading.target": 1.0}
 
@@ -475,14 +479,12 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
                              "(both use the solver's second load factor)")
         if "domain" in scene:
             raise SceneError("construction.mode = 'layers' pours a pile; not available with domain.msh")
-        if "plasticity" not in effects:
-            raise SceneError("construction.mode = 'layers' needs plasticity (an elastic pile does not remember "
-                             "how it was built)")
         scene["construction"].setdefault("layers", 5)
         scene["construction"].setdefault("steps_per_layer", 2)
         scene["construction"].setdefault("filler_stiffness", 1e-4)
+        scene["construction"].setdefault("conforming_mesh", True)
     elif "construction" in scene:
-        for key in ("layers", "steps_per_layer", "filler_stiffness"):
+        for key in ("layers", "steps_per_layer", "filler_stiffness", "conforming_mesh"):
             if key in scene["construction"]:
                 raise SceneError(f"construction.{key} is used only with construction.mode = 'layers'")
     if "start_from" in scene and "scene" not in scene["start_from"]:

@@ -497,9 +497,10 @@ class ElastoplasticSolver:
         """Return map at the placed points only; the material not yet placed is a soft
         elastic filler, sigma = sigma_n + s C (eps - eps_n), s = ``filler_stiffness`` (default
         SOFT_FILLER = 1e-4): it carries almost no load and hardly constrains the placed
-        layers. Smaller s is closer to empty space, but Newton then fails (measured: 1e-5
-        on a 1k-cell pile) where unconfined surface points at the cone apex, whose tangent
-        vanishes, border the filler; chapter 7 of the book shows the effect of s."""
+        layers; smaller s is closer to empty space. On a mesh that conforms to the layers
+        (``PileMeshSpec.layers``) each layer's free surface is straight at the slope; on a
+        plain mesh the layers are staircases of whole cells whose steeper facets lean on the
+        filler. The book's chapter "What selects the root" measures the effect of s."""
         placed = self.placed.reshape(-1)
         flat = trial.reshape(-1, 4)
         stress = np.empty_like(flat)
@@ -879,7 +880,8 @@ class ElastoplasticSolver:
         if load == "probe" and self.probe is None:
             raise ValueError("this solver has no probe load")
         self._active = load
-        label = "load factor" if load == "main" else "probe factor"
+        # (in a layered pour the probe factor is the weight factor of the layer being placed)
+        label = "load factor" if load == "main" else ("layer load factor" if self.construction else "probe factor")
         homogeneous = (self.homogeneous and load == "main" and self.fixed_nodal_load is None
                        and float(self.probe_factor.value) == 0.0)
         t_start = time.perf_counter()
@@ -910,13 +912,23 @@ class ElastoplasticSolver:
                     aim, stall=self.settings.stall_iterations if non_associated else 0)
             record = StepRecord(aim, iterations, [float(n) for n in norms], ok, reason, load=load)
             rounds = 0
-            while (not ok and homogeneous and not direct and rounds < self.settings.max_step_cuts
-                   and reason.startswith("no convergence") and norms[-1] < 0.5 * norms[0]):
+            # a layer of a pour at (or near) its limit state: Newton converges only linearly
+            # (at repose the fresh top layer is a strip that can slide; with the active set
+            # fixed the line search takes alpha = 1/2 at every iteration, the signature of a
+            # singular Jacobian at the solution), and a smaller step is as hard, so Newton
+            # continues from where it stopped while each round at least halves the residual
+            layer_step = self.construction and load == "probe"
+            round_start = norms[0] if norms else math.inf
+            while (not ok and (homogeneous or layer_step) and not direct and rounds < self.settings.max_step_cuts
+                   and reason.startswith("no convergence")
+                   and norms[-1] < 0.5 * (norms[0] if homogeneous else round_start)):
                 # homogeneous problem: a smaller increment is the same problem scaled, so a
                 # step cut cannot help; Newton continues from where it stopped while it progresses
                 rounds += 1
+                round_start = norms[-1]
+                why = "homogeneous problem" if homogeneous else "layer step converging linearly"
                 self.log(f"  {label} {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
-                         "homogeneous problem: Newton continues")
+                         f"{why}: Newton continues")
                 ok, more, more_norms, reason = self._newton(aim, restart=False)
                 norms = record.residual_norms + [float(n) for n in more_norms[1:]]
                 record = StepRecord(aim, record.iterations + more, norms, ok, reason, load=load)

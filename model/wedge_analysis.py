@@ -86,6 +86,9 @@ __all__ = [
     "DEFAULT_DEPTH_WINDOW",
     "SENSITIVITY_DEPTHS",
     "match_root",
+    "root_separation",
+    "MATCH_RTOL",
+    "LINEAR_RTOL",
     "wedge_summary",
     "json_ready",
 ]
@@ -106,6 +109,21 @@ SENSITIVITY_DEPTHS = (0.02, 0.05, 0.1, 0.2, 0.4, 1.0)
 
 #: Two roots closer than this (relative) are reported as one double root.
 DOUBLE_ROOT_RTOL = 1e-9
+
+#: A fitted k is "on" a root when ||k - k_root|| / ||k_root|| <= MATCH_RTOL; otherwise
+#: ``matched_root`` is None. Why 5 %: a k that close to one root is unambiguous as long
+#: as the two roots are more than twice as far apart (2 x 5 %; they are 56 % apart or
+#: more for theta <= 25 deg at phi = 30, :func:`root_separation` computes it), and a
+#: k that is neither is reported as such instead of being forced onto the nearer root.
+MATCH_RTOL = 0.05
+
+#: The surface wedge ends where the stress stops being s = k u with ONE k: the
+#: spread of the sector-by-sector k over the sector [0, psi), relative to |k|, must
+#: stay <= LINEAR_RTOL (a plastic apex region can span the whole pile
+#: while its stress drifts away from s = k u; see :func:`outer_wedge`). Less than half
+#: of MATCH_RTOL, so that a field accepted as linear is not one whose k could be on
+#: either side of the match tolerance because of the drift inside the sector.
+LINEAR_RTOL = 0.02
 
 
 # --------------------------------------------------------------------------
@@ -430,8 +448,10 @@ class WedgeRegion:
 
     Angles in degrees, psi_s from the free surface (0) to the axis (90 - theta).
     ``fractions[i]``: plastic weight fraction of sector i (NaN if empty).
-    ``opening_angle_deg``: outer edge of the surface-attached plastic run
-    (0 if none).  ``axis_zone_deg``: angular width of the plastic run attached
+    ``opening_angle_deg``: outer edge of the surface wedge, the
+    surface-attached run of plastic sectors that carry one linear field s = k u
+    (0 if none); ``plastic_angle_deg``: outer edge of the surface-attached
+    plastic run alone (>= the opening angle).  ``axis_zone_deg``: angular width of the plastic run attached
     to the axis side (last sectors), 0 if none.  ``resolved``: every sector
     holds at least ``min_points`` points.
     """
@@ -445,6 +465,8 @@ class WedgeRegion:
     opening_angle_deg: float
     axis_zone_deg: float
     resolved: bool
+    plastic_angle_deg: float = float("nan")
+    k_dispersion: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def mask(self, run: PileRun) -> np.ndarray:
         """Points of the detected wedge: in the depth window and 0 <= psi_s < opening angle."""
@@ -457,16 +479,18 @@ class WedgeRegion:
             "depth_window": list(self.depth_window),
             "exists": self.exists,
             "opening_angle_deg": self.opening_angle_deg if self.exists else None,
+            "plastic_angle_deg": self.plastic_angle_deg,
             "axis_zone_deg": self.axis_zone_deg,
             "resolved": self.resolved,
             "sector_edges_deg": self.sector_edges_deg,
+            "k_dispersion": self.k_dispersion,
             "plastic_fraction": self.fractions,
             "n_points": self.n_points,
         }
 
 
 def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_deg=2.0,
-                threshold=0.5, min_points=3) -> WedgeRegion:
+                threshold=0.5, min_points=3, linear_rtol=LINEAR_RTOL, max_gap=2) -> WedgeRegion:
     r"""Plastic sector attached to the free surface, within a depth window.
 
     Around the apex, the angle from the free surface towards the axis is
@@ -486,6 +510,34 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     side (last sector inward) gives ``axis_zone_deg``, the angular width of a
     plastic zone attached to the axis (reported, not part of the wedge).
     Empty sectors (F = NaN) end a run.
+
+    Sectors in the skin, within one element of the surface (the median
+    element size sqrt(6 w) of the window's points as an angle at the window's
+    mid depth sqrt(z_lo z_hi)), do not end the run while they are below the
+    threshold: a sector narrower than the surface elements holds only their
+    outermost points. Beyond the skin, after a first sector above the
+    threshold, the run ends before the first ``max_gap`` consecutive sectors with F_i <=
+    threshold (default 2: one such sector, which holds only a dozen points
+    when the sectors are narrower than the elements, does not end it);
+    ``plastic_angle_deg`` is the outer edge of its last sector above the
+    threshold, and the run must be above the threshold as a whole.
+
+    That plastic run alone is not the wedge when the whole apex region is at
+    yield: the wedge is where the stress has the linear form s = k u of the
+    theory, with one k. With k_i the least-squares k of sector i alone and
+    W_i = sum_{p in i} w_p u_p^2 its weight in a fit (:func:`fit_k`), the
+    spread of the sectors' k over [0, edge_{j+1}) is::
+
+        D_j = sqrt( sum_{i<=j} W_i ||k_i - kbar||^2 / (sum_{i<=j} W_i ||kbar||^2) ),
+        kbar = sum_{i<=j} W_i k_i / sum_{i<=j} W_i  (= the fit over the union)
+
+    (the part of the fit residual that a change of k across the sector
+    makes; the pointwise scatter of the FE stress inside a sector does not
+    enter). The opening angle is the outer edge of the widest [0, edge_{j+1})
+    inside the plastic run with D_j <= ``linear_rtol``, a sector j above the
+    threshold and a cumulative fraction above it (``k_dispersion[j]`` = D_j;
+    NaN beyond the plastic run). ``linear_rtol = None`` switches the linear
+    test off (the wedge is then the plastic run).
     """
     span = 90.0 - run.slope_deg
     n = max(1, int(round(span / float(sector_width_deg))))
@@ -500,12 +552,59 @@ def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_de
     with np.errstate(invalid="ignore", divide="ignore"):
         frac = np.where(tot > 0, pls / np.where(tot > 0, tot, 1.0), np.nan)
     above = np.where(np.isfinite(frac), frac > threshold, False)
-    n_surf = int(np.argmin(above)) if not above.all() else n
     n_axis = int(np.argmin(above[::-1])) if not above.all() else n
+    # the surface-attached plastic run. Its first sectors, within one element of the
+    # surface (the skin), may be partly below the threshold: a sector narrower than the
+    # surface elements holds only their outermost points. Element size from the
+    # quadrature weights (3 points per P2 cell: area ~ 3 w, size ~ sqrt(2 area)), as an
+    # angle at the window's mid depth
+    sizes = np.sqrt(6.0 * w)
+    z_mid = math.sqrt(max(depth_window[0], 1e-12) * depth_window[1]) * run.height
+    skin_deg = math.degrees(float(np.median(sizes)) / z_mid) if sizes.size else 0.0
+    n_skin = min(n, int(math.ceil(skin_deg / (edges[1] - edges[0]) - 1e-9)))
+    n_plastic, gap, seen = 0, 0, False
+    for i in range(n):
+        if not np.isfinite(frac[i]):
+            break
+        if above[i]:
+            seen, gap, n_plastic = True, 0, i + 1
+            continue
+        if i < n_skin:
+            continue
+        gap += 1
+        if gap >= max_gap or not seen:
+            break
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
+    if n_plastic == 0 or not cumulative[n_plastic - 1] > threshold:
+        n_plastic = 0
+    n_surf = n_plastic
+    dispersion = np.full(n, np.nan)   # spread of the sectors' k over [0, edge i+1)
+    if n_plastic > 0 and linear_rtol is not None:
+        n_surf = 0
+        below = m & (run.u > 0)
+        sector_of = np.clip(np.digitize(run.psi_s, edges) - 1, 0, n - 1)
+        k_sector, w_sector = np.full((n_plastic, 3), np.nan), np.zeros(n_plastic)
+        for i in range(n_plastic):
+            sel = below & (sector_of == i)
+            if sel.sum() >= min_points:
+                w_u = run.weight[sel] * run.u[sel]
+                w_sector[i] = float(np.sum(w_u * run.u[sel]))
+                k_sector[i] = w_u @ run.s[sel] / w_sector[i]
+        for i in range(n_plastic):
+            ok = np.isfinite(k_sector[: i + 1, 0])
+            if not ok.any():
+                continue
+            ks, ws = k_sector[: i + 1][ok], w_sector[: i + 1][ok]
+            k_all = ws @ ks / ws.sum()
+            dispersion[i] = float(math.sqrt(ws @ np.sum((ks - k_all) ** 2, axis=1) / (ws.sum() * k_all @ k_all)))
+            if dispersion[i] <= linear_rtol and cumulative[i] > threshold and above[i]:
+                n_surf = i + 1
     return WedgeRegion(depth_window=tuple(float(v) for v in depth_window), sector_edges_deg=edges,
                        fractions=frac, n_points=cnt, threshold=float(threshold), exists=n_surf > 0,
                        opening_angle_deg=float(edges[n_surf]), axis_zone_deg=float(span - edges[n - n_axis]),
-                       resolved=bool(np.all(cnt >= min_points)))
+                       resolved=bool(np.all(cnt >= min_points)), plastic_angle_deg=float(edges[n_plastic]),
+                       k_dispersion=dispersion)
 
 
 # --------------------------------------------------------------------------
@@ -550,12 +649,22 @@ def _nan_fit(run, n=0):
                 0.0, float("nan"), [float("nan")] * 3, [float("nan")] * 3, float("nan"), float("nan"))
 
 
-def match_root(k, roots: wt.WedgeRoots):
-    """Nearest analytic root in relative norm ||k - k_root|| / ||k_root||.
+def root_separation(roots: wt.WedgeRoots) -> float:
+    """||k_passive - k_active|| / max(||k_active||, ||k_passive||): how far apart the
+    two roots are, relative (0 at repose)."""
+    return float(np.linalg.norm(roots.passive - roots.active)
+                 / max(np.linalg.norm(roots.active), np.linalg.norm(roots.passive)))
 
-    Returns (name, error, rel_to_active, rel_to_passive); name is 'active',
-    'passive', or 'double' when the roots coincide (theta = phi, relative
-    separation < DOUBLE_ROOT_RTOL), None if k is not finite.
+
+def match_root(k, roots: wt.WedgeRoots, rtol=MATCH_RTOL):
+    """The analytic root k is on, in relative norm ||k - k_root|| / ||k_root||.
+
+    Returns (name, error, rel_to_active, rel_to_passive): error is the distance
+    to the NEAREST root; name is that root ('active', 'passive', or 'double'
+    when the roots coincide: theta = phi, relative separation <
+    DOUBLE_ROOT_RTOL) when error <= ``rtol`` (default :data:`MATCH_RTOL`), None
+    when neither root is that close or k is not finite (``rtol = None``: always
+    the nearest).
     """
     k = np.asarray(k, dtype=float)
     ea = float(np.linalg.norm(k - roots.active) / np.linalg.norm(roots.active))
@@ -563,8 +672,12 @@ def match_root(k, roots: wt.WedgeRoots):
     if not np.all(np.isfinite(k)):
         return None, float("nan"), ea, ep
     if np.linalg.norm(roots.active - roots.passive) <= DOUBLE_ROOT_RTOL * np.linalg.norm(roots.active):
-        return "double", ea, ea, ep
-    return ("active", ea, ea, ep) if ea <= ep else ("passive", ep, ea, ep)
+        name, err = "double", ea
+    else:
+        name, err = ("active", ea) if ea <= ep else ("passive", ep)
+    if rtol is not None and not err <= rtol:
+        name = None
+    return name, err, ea, ep
 
 
 def fit_k(run: PileRun, region) -> KFit:
@@ -581,8 +694,9 @@ def fit_k(run: PileRun, region) -> KFit:
 
     Compared with both roots of :func:`model.wedge_theory.wedge_k`:
     ``rel_to_root = ||k_fe - k_root|| / ||k_root||`` (Euclidean norm of the
-    triple); ``matched_root`` is the nearer one ('double' at repose) and
-    ``k_rel_error`` its distance.
+    triple); ``k_rel_error`` is the distance to the nearer root and
+    ``matched_root`` that root ('double' at repose) when it is within
+    :data:`MATCH_RTOL`, else None (:func:`match_root`).
 
     Pointwise residual of the linear form, relative::
 
@@ -607,7 +721,7 @@ def fit_k(run: PileRun, region) -> KFit:
     name, err, ea, ep = match_root(k, roots)
     res = s - u[:, None] * k
     e_p = np.linalg.norm(res, axis=1) / (np.linalg.norm(k) * u)
-    k_root = {"active": roots.active, "passive": roots.passive, "double": roots.active}[name]
+    k_root = roots.active if ea <= ep else roots.passive   # (the nearest, matched or not)
     e_root = np.linalg.norm(s - u[:, None] * k_root, axis=1) / (np.linalg.norm(k_root) * u)
     rms = math.sqrt(np.sum(w * np.sum(res**2, axis=1)) / np.sum(w * np.sum(s**2, axis=1)))
     mc = wt.mohr_coulomb_ratio(s, run.friction_deg)
@@ -796,8 +910,13 @@ def wedge_summary(run_dir, depth_window=None, sector_width_deg=2.0, threshold=0.
     :func:`self_similarity`, [z_min, z_max] / H or None), ``k_fe``,
     ``k_active``, ``k_passive`` (``[k_rr, k_rz, k_zz]``, compression
     positive, rho g = 1), ``matched_root`` ('active', 'passive' or 'double'
-    at repose), ``k_rel_error``, ``tilt_fe_deg`` (weighted mean in the wedge),
-    ``tilt_analytic_deg`` (``yield_tilt_deg`` of the matched root), and the
+    at repose; None when neither root is within ``match_rtol`` =
+    :data:`MATCH_RTOL`), ``k_rel_error`` (to the nearer root),
+    ``k_rel_error_to`` ({"active": ..., "passive": ...}), ``tilt_fe_deg``
+    (weighted mean in the wedge), ``tilt_analytic_deg`` (``yield_tilt_deg`` of
+    the matched root), ``tilt_analytic_deg_of`` (of both roots),
+    ``plastic_angle_deg`` (the surface-attached plastic run, which can be
+    wider than the wedge: see :func:`outer_wedge`, ``linear_rtol``), and the
     detail: ``depth_window``, ``slope_deg``, ``friction_deg``, ``fit``
     (residuals of the linear form, MC ratio), ``directions`` (spread,
     quantiles), ``wedge_sectors`` (per-sector plastic fractions),
@@ -836,9 +955,15 @@ def wedge_summary(run_dir, depth_window=None, sector_width_deg=2.0, threshold=0.
         "k_active": fit.k_active,
         "k_passive": fit.k_passive,
         "matched_root": fit.matched_root,
+        "match_rtol": MATCH_RTOL,
         "k_rel_error": fit.k_rel_error,
+        "k_rel_error_to": {"active": fit.rel_to_active, "passive": fit.rel_to_passive},
         "tilt_fe_deg": yd.tilt_mean_deg,
         "tilt_analytic_deg": yd.tilt_analytic_deg,
+        "tilt_analytic_deg_of": {root: wt.yield_tilt_deg(run.slope_deg, run.friction_deg, root)
+                                 for root in ("active", "passive")},
+        "plastic_angle_deg": region.plastic_angle_deg if region.n_points[0] >= 3 else None,
+        "linear_rtol": LINEAR_RTOL,
         "depth_window": list(window),
         "slope_deg": run.slope_deg,
         "friction_deg": run.friction_deg,
