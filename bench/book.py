@@ -1,4 +1,4 @@
-"""What book/08-accuracy-cost.md reads, and the benchmark stages ``make report`` runs for it.
+"""What book/09-accuracy-cost.md reads, and the benchmark stages ``make report`` runs for it.
 
 Every benchmark result carries the code version it was measured with
 (``bench.common.bench_code_version``: the model's code version and the benchmark sources);
@@ -52,6 +52,8 @@ def ensure(quick_build: bool) -> dict:
     if not stages:
         return took
     os.environ["BENCH_QUICK"] = "1"
+    if quick_build:  # CI's QUICK build skips the step-cut replay check of the targets (make bench runs it)
+        os.environ.setdefault("BENCH_TARGET_REPLICA", "0")
     from .__main__ import run_stage
     for stage in stages:
         t0 = time.perf_counter()
@@ -73,7 +75,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     took = ensure(quick_build)
     if took:
-        print("report: benchmark stages for chapter 8 (QUICK-sized, this code version): "
+        print("report: benchmark stages for chapter 9 (QUICK-sized, this code version): "
               + ", ".join(f"{k} {v:.0f} s" for k, v in took.items()) + f"; {time.perf_counter() - t0:.0f} s in all")
     else:
         print("report: benchmark results of this code version present; no stage run")

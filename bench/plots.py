@@ -1,4 +1,4 @@
-"""Figures of the benchmarks, from their JSON results (also used by book/08-accuracy-cost.md).
+"""Figures of the benchmarks, from their JSON results (also used by book/09-accuracy-cost.md).
 
 Every ``fig_*`` takes the loaded JSON dict and returns a matplotlib Figure; ``save_all``
 writes them as PNG next to the JSON files.

@@ -9,9 +9,9 @@ chapters:
   - file: 03-below-repose
   - file: 04-at-repose
   - file: 05-scaling-form
-  - file: root-selection
-  - file: 06-hard-cases
-  - file: 07-experiments
-  - file: 08-accuracy-cost
-  - file: 09-reproducibility
+  - file: 06-root-selection
+  - file: 07-hard-cases
+  - file: 08-experiments
+  - file: 09-accuracy-cost
+  - file: 10-reproducibility
   - file: references

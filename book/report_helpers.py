@@ -76,21 +76,21 @@ def quick() -> bool:
     return os.environ.get(QUICK_ENV, "0").strip().lower() in ("1", "true", "yes", "on")
 
 
-#: the runs of chapter 6 (which may stop) get fewer step halvings than the scenes' 6, so
+#: the runs of chapter 7 (which may stop) get fewer step halvings than the scenes' 6, so
 #: that a run that does not converge stops within minutes: each failed attempt goes
 #: through the solver's whole viscoplastic continuation (hundreds of Newton iterations)
 HARD = ("solver.max_step_cuts=2",)
 QUICK_HARD = ("solver.max_step_cuts=1",)
-HARD_CHAPTER = "06"
+HARD_CHAPTER = "07"
 
 
 def mode_text() -> str:
     if quick():
         return ("QUICK build (`make report QUICK=1`): every FE run of this page uses the coarse "
-                f"meshes `{' '.join(QUICK_MESH)}`, and the runs of chapter 6 `{' '.join(QUICK_HARD)}`; "
+                f"meshes `{' '.join(QUICK_MESH)}`, and the runs of chapter 7 `{' '.join(QUICK_HARD)}`; "
                 "the numbers are those of the coarse meshes.")
     return ("Full build (`make report`): every FE run uses the mesh sizes of its scene file; the runs "
-            f"of chapter 6 use `{' '.join(HARD)}`.")
+            f"of chapter 7 use `{' '.join(HARD)}`.")
 
 
 def mode_note():
@@ -159,13 +159,13 @@ def apex_levels():
     return out
 
 
-#: registered for this build's mode only (chapter 9 runs every registered run)
+#: registered for this build's mode only (chapter 10 runs every registered run)
 BOOK_RUNS += [("05", scene, extra) for scene in ("below-repose", "at-repose")
               for _, _, extra in apex_levels() if extra not in ((), REFINED)]
 
 
-# ------------------------------------------------------------------ chapter 6: the flow-rule study
-# (one block: the runs and study sizes of chapter 6's flow-rule and existence sections;
+# ------------------------------------------------------------------ chapter 7: the flow-rule study
+# (one block: the runs and study sizes of chapter 7's flow-rule and existence sections;
 #  the study logic is model.flow_rule_study)
 #: dilatancy angles of the flow-rule table (phi = 30 deg; psi = phi is the reference run)
 FLOW_PSI = (0.0, 5.0, 15.0, 20.0)
@@ -234,7 +234,7 @@ BOOK_RUNS += [(HARD_CHAPTER, scene, tuple(extra)) for _, scene, extra, _, _ in f
               if not any(s_ == scene and tuple(o) == tuple(extra) for _, s_, o in BOOK_RUNS)]
 
 
-#: chapter 7, the paper's experiments: (study, settings) per build mode; each study runs
+#: chapter 8, the paper's experiments: (study, settings) per build mode; each study runs
 #: through model.experiments / model.cache (cached by scene content + code version)
 EXPERIMENTS = {
     "full": {"segments": 20, "piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2)},
@@ -258,7 +258,7 @@ def _chapter_of(scene, extra):
 
 def overrides(scene: str, *extra: str) -> list[str]:
     """The overrides actually passed to the model for a registered run: in a QUICK build
-    HARD (chapter 6) or, in a QUICK build, the QUICK meshes (and QUICK_HARD for chapter 6)
+    HARD (chapter 7) or, in a QUICK build, the QUICK meshes (and QUICK_HARD for chapter 7)
     first, then ``extra``."""
     hard = _chapter_of(scene, extra) == HARD_CHAPTER
     if not quick():
@@ -973,7 +973,7 @@ def _main(argv):
 
 
 # ============================================================================ root selection
-# The runs and helpers of the chapter "What selects the root" (book/root-selection.md):
+# The runs and helpers of the chapter "What selects the root" (book/06-root-selection.md):
 # piles poured in layers (model.studies.pour_run), the filler-stiffness study and the
 # elastic states that explain the root. Kept in this one block.
 
@@ -994,7 +994,7 @@ POUR = {
 #: the Poisson's ratio of the prediction test (the bonded-layer K = nu / (1 - nu) inside
 #: the elastic range (K_a, K_p) at 20 degrees)
 POUR_POISSON_TEST = 0.45
-POUR_CHAPTER = "root"
+POUR_CHAPTER = "06"
 #: overrides of the pour on the plain (non-conforming) mesh
 POUR_PLAIN_MESH = ("construction.conforming_mesh=false", "solver.max_step_cuts=1")
 

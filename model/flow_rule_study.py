@@ -2,7 +2,7 @@ r"""The flow-rule study: does the dilatancy angle psi enter the stress, and does
 state exist at the angle of repose for psi < phi (c = 0)?
 
 Everything here works on finished runs (``model.cache.cached_run`` folders) or builds
-them; nothing is a figure. Used by book chapter 6 and ``tests/test_flow_rule_study.py``.
+them; nothing is a figure. Used by book chapter 7 and ``tests/test_flow_rule_study.py``.
 
 Physics being tested. In a plastic region attached to a traction-free surface the stress
 satisfies two equilibrium equations and the yield condition: three equations for the

@@ -49,7 +49,7 @@ with the mesh size. On 6.6k cells the inviscid psi = 0 solution reached by diffe
 paths is the same to 1e-12 (tests/test_non_associated.py); on 13.5k cells two paths end
 at two different converged solutions, 0.3 % apart in L2 (1.6 % at worst): the
 non-elliptic discrete problem no longer has a unique solution. Measurements in the book,
-chapter 6.
+chapter 7.
 
 Vector conventions (see ``material.py``): stress [sxx, syy, szz, sxy]; strain
 [exx, eyy, ezz, exy] with tensor shear; plane strain, so ezz = 0 from the displacement.
