@@ -649,6 +649,11 @@ def base_profile(folder):
     return x[sel, 0][order] / H, -stress[sel, 1][order] / (gamma * H), x[sel, 1][order] / H
 
 
+#: a base-pressure maximum off the axis and more than this share above the centre value
+#: is a central dip (base_summary)
+DIP_SHARE = 0.02
+
+
 def base_summary(folder) -> dict:
     """Numbers of the base-pressure profile (compression positive, units of rho g H): the
     value under the apex (mean of the six points nearest the axis), the maximum and its
@@ -661,8 +666,8 @@ def base_summary(folder) -> dict:
     x_max = float(abs(xb[i_max]))
     column = np.clip(1.0 - np.abs(xb) * math.tan(math.radians(theta)), 0, None)
     above = np.abs(xb[(szz > column) & (column > 0.05)])
-    # an off-axis maximum more than 2 % above the centre value is a dip
-    dip = x_max > 0.05 and szz[i_max] > 1.02 * centre
+    # an off-axis maximum more than DIP_SHARE above the centre value is a dip
+    dip = x_max > 0.05 and szz[i_max] > (1 + DIP_SHARE) * centre
     shape = (f"the maximum is off the axis, at |x| ≈ {x_max:.2f} H: a central dip" if dip else
              "the maximum is on the axis: no central dip")
     return {"centre": centre, "max": float(szz[i_max]), "x_max": x_max, "centre_over_column": centre / 1.0,

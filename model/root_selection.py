@@ -106,12 +106,16 @@ def family_mobilisation(ratio, slope_deg: float, friction_deg: float):
     return wt.mohr_coulomb_ratio(family_k(ratio, slope_deg), friction_deg)
 
 
+#: the surface sector (degrees from the flank) in which near_surface_ratio fits K
+SURFACE_SECTOR_DEG = 10.0
+
+
 def near_surface_ratio(run, depth_window=(0.01, 0.05), sector_deg=None) -> dict:
     """K of an FE run's stress in the surface sector psi_s < ``sector_deg`` of a depth
     window (``run``: a :class:`model.wedge_analysis.PileRun`; paper frame): the
     least-squares k of s = k u there (weights w u, as ``wedge_analysis.fit_k``) and its
-    K; also the weighted median of the pointwise K. ``sector_deg`` None: 10 degrees."""
-    sector_deg = 10.0 if sector_deg is None else float(sector_deg)
+    K; also the weighted median of the pointwise K. ``sector_deg`` None: SURFACE_SECTOR_DEG."""
+    sector_deg = SURFACE_SECTOR_DEG if sector_deg is None else float(sector_deg)
     m = run.depth_mask(depth_window) & (run.psi_s < sector_deg) & (run.u > 0)
     if m.sum() < 3:
         return {"K_fit": float("nan"), "K_median": float("nan"), "n_points": int(m.sum())}
