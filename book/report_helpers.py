@@ -668,8 +668,10 @@ def base_summary(folder) -> dict:
     above = np.abs(xb[(szz > column) & (column > 0.05)])
     # an off-axis maximum more than DIP_SHARE above the centre value is a dip
     dip = x_max > 0.05 and szz[i_max] > (1 + DIP_SHARE) * centre
-    shape = (f"the maximum is off the axis, at |x| ≈ {x_max:.2f} H: a central dip" if dip else
-             "the maximum is on the axis: no central dip")
+    shape = (f"the maximum is off the axis, at |x| ≈ {x_max:.2f} H, more than {100 * DIP_SHARE:g} % above the "
+             "centre value: a central dip" if dip else
+             f"the maximum (at |x| ≈ {x_max:.2f} H) is within 0.05 H of the axis or less than "
+             f"{100 * DIP_SHARE:g} % above the centre value: no central dip")
     return {"centre": centre, "max": float(szz[i_max]), "x_max": x_max, "centre_over_column": centre / 1.0,
             "above_column_from": float(above.min()) if above.size else None, "y_top": float(yb.max()),
             "shape": shape}
@@ -801,9 +803,12 @@ def pile_findings(folder, rows) -> tuple[list, dict]:
     opening = lambda r: (r["opening_angle_deg"] or 0.0) if r["exists"] else 0.0
     with_sector = [r for r in resolved if r["exists"]]
     everywhere = None if not resolved else len(with_sector) == len(resolved)
-    thins = None if first is None or not first["exists"] or first is deep else bool(
+    # thinning is measurable only from a sector wider than two 2-degree bins
+    thins = None if first is None or opening(first) <= 4.0 or first is deep else bool(
         opening(deep) < THIN_SHARE * opening(first))
-    axis_rows = [r for r in resolved if r["axis_zone_deg"] > 0]
+    span = 90.0 - s["parameters"]["geometry"]["slope_deg"]
+    # a separate axis zone: attached to the axis, and an elastic gap between it and the surface sector
+    axis_rows = [r for r in resolved if r["axis_zone_deg"] > 0 and opening(r) + r["axis_zone_deg"] < span]
     axis = None if not resolved else bool(axis_rows)
     widest_axis = max(axis_rows, key=lambda r: r["axis_zone_deg"]) if axis_rows else None
     base = base_summary(folder)
@@ -811,20 +816,22 @@ def pile_findings(folder, rows) -> tuple[list, dict]:
     flow = s["parameters"]["material"]
     flow_text = "ψ = φ" if flow["dilatancy_deg"] == flow["friction_deg"] else f"ψ = {flow['dilatancy_deg']:g}°"
     findings = [
-        Finding(f"C2 in this model ({flow_text}): a plastic sector is attached to the free surface at every "
-                "resolved depth", "–" if not resolved else
+        Finding(f"C2's conclusion in this model ({flow_text}; its premise, the scaling form, is tested in "
+                "chapter 5): a plastic sector is attached to the free surface at every resolved depth", "–" if not resolved else
                 f"in {len(with_sector)} of {len(resolved)} resolved windows "
                 f"({window_text(first)} to {window_text(deep)})",
                 "every resolved window has a surface sector (first 2° sector more than half plastic)", everywhere),
         Finding("the surface sector thins with depth",
                 "–" if first is None else f"{opening(first):.0f}° at {window_text(first)}, "
                                           f"{opening(deep):.0f}° at {window_text(deep)}",
-                f"deepest resolved opening < {THIN_SHARE:g} × shallowest resolved opening", thins),
-        Finding("a separate plastic zone is attached to the axis",
+                f"deepest resolved opening < {THIN_SHARE:g} × shallowest resolved opening (measured when the "
+                "shallowest is wider than 4°)", thins),
+        Finding("a separate plastic zone (an elastic gap between it and the surface sector) is attached to "
+                "the axis",
                 "–" if not resolved else (f"in {len(axis_rows)} of {len(resolved)} resolved windows, widest "
                                           f"{widest_axis['axis_zone_deg']:.0f}° at {window_text(widest_axis)}"
                                           if widest_axis else "in no resolved window"),
-                "axis zone wider than 0° in a resolved window", axis),
+                "axis zone wider than 0° and axis zone + surface sector < 90° − θ in a resolved window", axis),
         Finding("the base pressure under the apex is below the column weight (arching)",
                 f"{base['centre']:.3f} ρgH against 1 ρgH", "centre value < 1", bool(base["centre"] < 1.0)),
         Finding("global equilibrium: base reaction = weight", f"{eq:.1e} (relative)",

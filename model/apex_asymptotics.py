@@ -213,6 +213,18 @@ def observed_order(h, q) -> float:
     return 0.5 * (lo + hi)
 
 
+def richardson_limit(h, q, p) -> float:
+    """Richardson's estimate of the limit of ``q`` as h -> 0 from its two finest levels and
+    the order ``p``: q_inf = q_f + (q_f - q_c) / ((h_c / h_f)^p - 1). NaN for a non-finite
+    or non-positive ``p``."""
+    h, q = np.asarray(h, float), np.asarray(q, float)
+    if not np.isfinite(p) or p <= 0 or h.size < 2:
+        return float("nan")
+    order = np.argsort(-h)
+    (h_c, h_f), (q_c, q_f) = h[order][-2:], q[order][-2:]
+    return float(q_f + (q_f - q_c) / ((h_c / h_f) ** p - 1.0))
+
+
 def order_to_limit(h, q, limit=0.0) -> np.ndarray:
     """Pairwise orders ``ln(e_i / e_{i+1}) / ln(h_i / h_{i+1})`` of the errors
     ``e = |q - limit|`` between successive levels (sorted from coarse to fine); positive
