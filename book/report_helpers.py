@@ -779,6 +779,9 @@ NEAR_APEX_WINDOW = (0.02, 0.05)
 #: the surface zone "thins" when its opening in the deepest resolved window is below this
 #: share of its opening in the shallowest resolved one
 THIN_SHARE = 0.5
+#: thinning is measured only from a surface sector wider than this (two 2-degree sectors
+#: of wedge_by_depth): one sector is the detection's own resolution
+MIN_THIN_OPENING_DEG = 4.0
 #: global equilibrium: |base reaction / weight - 1| below this
 EQUILIBRIUM_TOL = 1e-8
 
@@ -803,8 +806,7 @@ def pile_findings(folder, rows) -> tuple[list, dict]:
     opening = lambda r: (r["opening_angle_deg"] or 0.0) if r["exists"] else 0.0
     with_sector = [r for r in resolved if r["exists"]]
     everywhere = None if not resolved else len(with_sector) == len(resolved)
-    # thinning is measurable only from a sector wider than two 2-degree bins
-    thins = None if first is None or opening(first) <= 4.0 or first is deep else bool(
+    thins = None if first is None or opening(first) <= MIN_THIN_OPENING_DEG or first is deep else bool(
         opening(deep) < THIN_SHARE * opening(first))
     span = 90.0 - s["parameters"]["geometry"]["slope_deg"]
     # a separate axis zone: attached to the axis, and an elastic gap between it and the surface sector
@@ -825,7 +827,7 @@ def pile_findings(folder, rows) -> tuple[list, dict]:
                 "–" if first is None else f"{opening(first):.0f}° at {window_text(first)}, "
                                           f"{opening(deep):.0f}° at {window_text(deep)}",
                 f"deepest resolved opening < {THIN_SHARE:g} × shallowest resolved opening (measured when the "
-                "shallowest is wider than 4°)", thins),
+                f"shallowest is wider than {MIN_THIN_OPENING_DEG:g}°)", thins),
         Finding("a separate plastic zone (an elastic gap between it and the surface sector) is attached to "
                 "the axis",
                 "–" if not resolved else (f"in {len(axis_rows)} of {len(resolved)} resolved windows, widest "
