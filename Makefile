@@ -28,7 +28,7 @@ test: setup
 # Chapter 8's benchmark stages run first (python -m bench.book: QUICK-sized, only those
 # whose results of this code version are missing; a full build uses `make bench`'s full
 # results of this code version where present).
-# FE runs are cached in results/cache/ by scene content + code version (model/cache.py);
+# FE runs are cached in results/cache/ by scene content + code version (model/runs/cache.py);
 # executed pages in book/_build/.jupyter_cache by their code cells. That second cache does
 # not see the model code, book/report_helpers.py or the QUICK switch, so when any of them
 # changed since the last build (book/_build/.exec-stamp) it is cleared and every page is

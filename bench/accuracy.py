@@ -1,6 +1,6 @@
 """The accuracy-cost study (issue 7, item 2).
 
-Every run goes through ``model.cache.cached_run(scene, overrides)``, so a rerun of the
+Every run goes through ``model.runs.cache.cached_run(scene, overrides)``, so a rerun of the
 study (or the book page that reads it) costs nothing once the runs exist. Cost is the
 wall time of the run as recorded in its ``summary.json`` (``timing_s.run_total``: meshing
 from the mesh cache, solver set-up, the solve and writing the outputs; XDMF fields are
@@ -21,7 +21,7 @@ Errors, all against a fine reference run (P2, mesh scale ``REF_SCALE``) of the s
 * ``plastic_fraction``: relative error of the area fraction at yield (summary.json).
 * ``base_profile``: max difference of the vertical stress s_yy on the line y = 0.05 H at
   ten fixed x (x/L = 0 ... 0.9), relative to the max of the reference.
-* with ``model.wedge_analysis`` (if importable): ``wedge_k`` = ``k_rel_error`` of the
+* with ``model.analysis.wedge_analysis`` (if importable): ``wedge_k`` = ``k_rel_error`` of the
   fitted wedge coefficients against the analytic root and ``wedge_tilt`` =
   |tilt_fe_deg - tilt_analytic_deg| (degrees): errors against the analytic wedge, not
   against the reference (the reference's own values are reported as the floor).
@@ -167,9 +167,9 @@ def base_line(slope_deg, height=1.0, y=0.05, n=10):
 # ----------------------------------------------------------------- one run
 def wedge_numbers(folder) -> dict:
     try:
-        from model import wedge_analysis as wa
+        from model.analysis import wedge_analysis as wa
     except Exception as exc:  # noqa: BLE001  (the module is optional)
-        return {"available": False, "reason": f"model.wedge_analysis not importable: {exc}"}
+        return {"available": False, "reason": f"model.analysis.wedge_analysis not importable: {exc}"}
     try:
         w = wa.wedge_summary(folder)
     except Exception as exc:  # noqa: BLE001
@@ -204,8 +204,8 @@ def errors_against(folder, ref: dict, slope_deg) -> dict:
 
 # ----------------------------------------------------------------- the study
 def scene_study(scene: str, log=None, quick_mode: bool | None = None) -> dict:
-    from model.cache import cached_run
-    from model.scene import load_scene
+    from model.runs.cache import cached_run
+    from model.scenes.schema import load_scene
     slope = load_scene(scene)["geometry"]["slope_deg"]
     specs = study_runs(quick_mode, scene)
     rows = []

@@ -1,7 +1,7 @@
 """Shared pieces of the benchmarks: the QUICK switch, mesh levels, instrumented in-process
 solves, and JSON output.
 
-Nothing here changes the model: the solver is built exactly as ``model.run.run_scene``
+Nothing here changes the model: the solver is built exactly as ``model.runs.run.run_scene``
 builds it (``problem_from_scene`` -> ``ElastoplasticSolver``); the instrumentation only
 wraps bound methods of one solver instance (residual / Jacobian assembly, strain
 evaluation, scatter, commit) and hands the solver a timing proxy of the material, so the
@@ -125,7 +125,7 @@ def bench_code_version() -> str:
     of the benchmark sources (bench/*.py). A result of another version is stale."""
     import hashlib
 
-    from model.cache import code_version
+    from model.runs.cache import code_version
     digest = hashlib.sha256(code_version().encode())
     for path in sorted(BENCH_DIR.glob("*.py")):
         digest.update(path.name.encode())
@@ -213,9 +213,9 @@ class Problem:
         from mpi4py import MPI
 
         from meshes.pile import pile_msh_path
-        from model import fem_compat as fc
-        from model.pile_problem import problem_from_scene
-        from model.scene import load_scene
+        from model.fem import compat as fc
+        from model.runs.pile_problem import problem_from_scene
+        from model.scenes.schema import load_scene
 
         self.comm = comm or MPI.COMM_WORLD
         self.scene_name = scene_name
@@ -232,7 +232,7 @@ class Problem:
     def solver(self, elastic_only=False, record_trials=False, settings=None, material=None):
         import copy
 
-        from model.solver import ElastoplasticSolver
+        from model.fem.solver import ElastoplasticSolver
         p = self.problem
         timed = TimedMaterial(material or p.material, record=record_trials)
         settings = copy.deepcopy(settings or p.newton)
@@ -281,7 +281,7 @@ def _instrument(solver) -> dict:
     solver.bench_step_plastic = []
 
     def record_plastic():
-        from model import fem_compat as fc
+        from model.fem import compat as fc
         n_owned = fc.num_owned_cells(solver.domain)
         count = solver.comm.allreduce(int(np.count_nonzero(solver.plastic_n[:n_owned])))
         solver.bench_step_plastic.append({"load_factor": float(solver.load_factor.value),
@@ -325,7 +325,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
     ``log`` is replaced by one that raises); ``seconds`` is then the wall time up to that
     point (the solver adds to ``timings.total`` only when ``solve`` returns or raises
     ``SolveFailed``, so ``timings.total`` is set to it here)."""
-    from model.solver import SolveFailed
+    from model.fem.solver import SolveFailed
     t0 = time.perf_counter()
     solver = problem.solver(elastic_only=elastic_only, record_trials=record_trials, settings=settings,
                             material=material)

@@ -108,7 +108,7 @@ def _time_return_map(material, stress, chunk, repeats=3):
 
 
 def return_type_fractions(material, stress):
-    from model.material import RETURN_TYPE_NAMES
+    from model.constitutive.material import RETURN_TYPE_NAMES
     rt = material.return_map(stress).return_type
     return {name: float(np.mean(rt == code)) for code, name in RETURN_TYPE_NAMES.items()}
 
@@ -116,8 +116,8 @@ def return_type_fractions(material, stress):
 def throughput(runs: dict, n_random: int, repeats=3) -> dict:
     """(a): return-map throughput on the recorded trial states of each default scene's
     plastic solve and on random states, with its share of the solve."""
-    from model.pile_problem import material_from_scene
-    from model.scene import load_scene
+    from model.runs.pile_problem import material_from_scene
+    from model.scenes.schema import load_scene
     out = {"recorded": {}, "random": [], "share": {}}
     for scene, run in runs.items():
         material = material_from_scene(load_scene(scene, run["overrides"]))
@@ -209,8 +209,8 @@ def scale_for_cells(scene: str, target: float) -> float:
     """Mesh scale (all sizes times ``scale``) whose estimated cell count is ``target``,
     calibrated with the real count of the scene's own mesh."""
     from meshes.pile import PileMeshSpec  # noqa: F401
-    from model.pile_problem import mesh_spec_from_scene
-    from model.scene import load_scene
+    from model.runs.pile_problem import mesh_spec_from_scene
+    from model.scenes.schema import load_scene
 
     def estimate(scale):
         return mesh_spec_from_scene(load_scene(scene, mesh_overrides(scale))).estimated_cells()
@@ -232,8 +232,8 @@ def scaling(targets, scenes=DEFAULT_SCENES, elastic_repeats=3, plastic_repeats=1
     out = {"targets": list(targets), "scenes": {}}
     for scene in scenes:
         base = Problem(scene)
-        from model.pile_problem import mesh_spec_from_scene
-        from model.scene import load_scene
+        from model.runs.pile_problem import mesh_spec_from_scene
+        from model.scenes.schema import load_scene
         calibration = base.cells / mesh_spec_from_scene(load_scene(scene)).estimated_cells()
         levels = []
         for target in targets:

@@ -122,7 +122,7 @@ def _profile_top(path, n=25) -> list[dict]:
 def _history_ratio(pr, settings):
     """psi = 0 at repose on a coarse mesh with one step cut: the residual history of the
     halved attempt against that of the first one (homogeneity: the ratio is exactly 1/2)."""
-    from model.solver import SolveFailed
+    from model.fem.solver import SolveFailed
     s = pr.solver(settings=settings)
     try:
         s.solve(1)
@@ -154,7 +154,7 @@ def first_yield(pr, steps: int) -> dict:
     and lambda_y = 0 (the apex region yields at once). The solver does not use this (yet):
     it ramps from 0, and every step below lambda_y is a wasted elastic solve.
     The solver now jumps to lambda_y itself; this independent value checks it."""
-    from model import fem_compat as fc
+    from model.fem import compat as fc
     s = pr.solver(elastic_only=True)
     s.solve(1)
     n_owned = fc.num_owned_cells(s.domain)
@@ -209,8 +209,8 @@ def targets(target_cells=None, replica=True, cases=None) -> dict:
         if old and old.get("target_cells") == target_cells:
             out["cases"] = {k: v for k, v in old["cases"].items() if k not in wanted}
             out["step_cut_replica"] = old.get("step_cut_replica")
-    from model.pile_problem import mesh_spec_from_scene
-    from model.scene import load_scene
+    from model.runs.pile_problem import mesh_spec_from_scene
+    from model.scenes.schema import load_scene
     calibration = None
     for label, scene, extra, stop in all_cases:
         if wanted is not None and label not in wanted:

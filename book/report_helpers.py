@@ -1,7 +1,7 @@
 """Shared helpers of the book's pages (the only Python module of the book).
 
-The pages call the model (``model.cache.cached_run``, ``model.verification``,
-``model.wedge_theory``, ``model.wedge_analysis``, ...) and never re-implement it; this
+The pages call the model (``model.runs.cache.cached_run``, ``model.runs.verification``,
+``model.analysis.wedge_theory``, ``model.analysis.wedge_analysis``, ...) and never re-implement it; this
 module holds what several pages share and what is not physics:
 
 * the QUICK switch (:func:`quick`, environment variable ``SANDPILE_QUICK``): coarse meshes
@@ -18,7 +18,7 @@ module holds what several pages share and what is not physics:
 
 Sign conventions. The model computes in the FE frame (x horizontal, axis at x = 0, y up,
 base y = 0), **tension positive**. Every stress this module draws is converted to the
-paper's convention by :func:`model.wedge_theory.fe_to_paper`: r = |x| outward, z = H - y
+paper's convention by :func:`model.analysis.wedge_theory.fe_to_paper`: r = |x| outward, z = H - y
 down from the apex, **compression positive**, divided by rho g H (so dimensionless).
 Lengths are in units of the pile height H.
 """
@@ -40,7 +40,7 @@ REPO = BOOK_DIR.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 # the book's caches live in the repository, where `make clean` and the reproducibility
-# page expect them (the model's defaults are the user cache, model/cache.py)
+# page expect them (the model's defaults are the user cache, model/runs/cache.py)
 os.environ.setdefault("SANDPILE_RUN_CACHE", str(REPO / "results" / "cache"))
 os.environ.setdefault("SANDPILE_STATE_DIR", str(REPO / "results" / "states"))
 os.environ.setdefault("SANDPILE_MESH_CACHE", str(REPO / "meshes" / "cache"))
@@ -57,12 +57,12 @@ warnings.filterwarnings("ignore", message="IProgress not found")
 
 if __name__ != "__main__":
     if "dolfinx" in sys.modules and "vtkmodules.vtkRenderingAnnotation" not in sys.modules:
-        raise ImportError("import report_helpers before dolfinx (model.run, model.verification, ...): "
+        raise ImportError("import report_helpers before dolfinx (model.runs.run, model.runs.verification, ...): "
                           "VTK's annotation library must be loaded first")
     import vtk  # noqa: F401  (all VTK modules, before dolfinx)
 
-    from model import wedge_theory as wt
-    from model.cache import cached_run
+    from model.analysis import wedge_theory as wt
+    from model.runs.cache import cached_run
 
 # ------------------------------------------------------------------ the QUICK switch
 QUICK_ENV = "SANDPILE_QUICK"
@@ -166,13 +166,13 @@ BOOK_RUNS += [("05", scene, extra) for scene in ("below-repose", "at-repose")
 
 # ------------------------------------------------------------------ chapter 7: the flow-rule study
 # (one block: the runs and study sizes of chapter 7's flow-rule and existence sections;
-#  the study logic is model.flow_rule_study)
+#  the study logic is model.runs.flow_rule_study)
 #: dilatancy angles of the flow-rule table (phi = 30 deg; psi = phi is the reference run)
 FLOW_PSI = (0.0, 5.0, 15.0, 20.0)
 #: a second continuation path for psi = 0: the dilatancy continuation alone (psi from phi down)
 FLOW_DILATANCY_PATH = ("solver.dilatancy_continuation=always", "solver.viscous_continuation=never")
 #: psi = 0 below repose also reached by lowering the cohesion from c_0 with gravity held
-#: (model.flow_rule_study.cohesion_reduction): a path that does not switch on a c = 0 pile
+#: (model.runs.flow_rule_study.cohesion_reduction): a path that does not switch on a c = 0 pile
 FLOW_REDUCTION_COHESIONS = (0.04, 0.02, 0.01, 0.005, 0.0025, 0.0)
 #: the meshes on which the two extra psi = 0 paths (dilatancy only, cohesion reduction) run:
 #: on the refined mesh each takes minutes and more than this chapter's share of the build
@@ -235,7 +235,7 @@ BOOK_RUNS += [(HARD_CHAPTER, scene, tuple(extra)) for _, scene, extra, _, _ in f
 
 
 #: chapter 8, the paper's experiments: (study, settings) per build mode; each study runs
-#: through model.experiments / model.cache (cached by scene content + code version)
+#: through model.runs.experiments / model.runs.cache (cached by scene content + code version)
 EXPERIMENTS = {
     "full": {"segments": 20, "piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2)},
     "quick": {"segments": 10, "piles": 4, "depths": (0.02, 0.05, 0.1), "levels": (0,)},
@@ -268,7 +268,7 @@ def overrides(scene: str, *extra: str) -> list[str]:
 
 def run(scene: str, *extra: str) -> pathlib.Path:
     """Folder of the finished run of ``scene`` with overrides ``extra`` (cached by
-    ``model.cache.cached_run``: computed only when scene content or model code changed).
+    ``model.runs.cache.cached_run``: computed only when scene content or model code changed).
 
     Only runs listed in :data:`BOOK_RUNS` are allowed, so that the reproducibility page
     lists every run the book shows."""
@@ -328,7 +328,7 @@ def _quiet_vtk():
 def pile_grid(folder):
     """The whole pile at the run's last time value as a pyvista grid with cell data for
     plotting, read from the run's fields.xdmf (the whole pile, mirrored by the model when
-    the half was computed; see model/field_series.py).
+    the half was computed; see model/runs/field_series.py).
 
     Cell fields: ``plastic`` (area fraction of the cell at yield), ``eps_p`` (equivalent
     plastic strain), and the cell-averaged stresses converted to the paper frame by
@@ -540,7 +540,7 @@ def render_plastic_zone(folder, wedge_angles_deg=(), spacing=None, grid=None, ax
     families drawn as line glyphs at plastic cells (red: the family vertical at repose;
     blue: the family parallel to the surface at repose) and, for each angle in
     ``wedge_angles_deg``, the straight line from the apex at that angle below the free
-    surface (an outer-wedge boundary from model.wedge_analysis). Returns the figure."""
+    surface (an outer-wedge boundary from model.analysis.wedge_analysis). Returns the figure."""
     import pyvista as pv
     grid = pile_grid(folder) if grid is None else grid
     b = grid.bounds
@@ -759,7 +759,7 @@ def deg(v):
 
 
 def wedge_depth_table(rows):
-    """Markdown table of model.wedge_analysis.wedge_by_depth rows: per depth window, the
+    """Markdown table of model.analysis.wedge_analysis.wedge_by_depth rows: per depth window, the
     plastic sector attached to the free surface (its opening angle below the surface), the
     plastic zone attached to the axis, and the k fit in the sector against both roots."""
     out = []
@@ -793,7 +793,7 @@ def window_text(row) -> str:
 
 def pile_findings(folder, rows) -> tuple[list, dict]:
     """Findings of one gravity pile (chapters 3 and 4) from its run folder and its
-    ``model.wedge_analysis.wedge_by_depth`` rows, using only the RESOLVED depth windows:
+    ``model.analysis.wedge_analysis.wedge_by_depth`` rows, using only the RESOLVED depth windows:
     C2 (a plastic sector attached to the free surface in every resolved window), does
     the surface sector thin with depth (THIN_SHARE, shallowest against deepest resolved
     window), is there a plastic zone attached to the axis in some resolved window, is the
@@ -867,7 +867,7 @@ def fd_tangent_errors(material, n=2000, seed=0, rel_step=1e-6):
     stress(strain) = return_map(C strain).stress, at n random trial strains.
     Returns {return type name: max relative error} over the points whose return type does
     not change under the perturbation."""
-    from model.material import RETURN_TYPE_NAMES
+    from model.constitutive.material import RETURN_TYPE_NAMES
     rng = np.random.default_rng(seed)
     C = material.elastic_stiffness()
     # trial stresses of both signs: every return type occurs (apex: tensile mean stress)
@@ -988,7 +988,7 @@ def _main(argv):
 
 # ============================================================================ root selection
 # The runs and helpers of the chapter "What selects the root" (book/06-root-selection.md):
-# piles poured in layers (model.studies.pour_run), the filler-stiffness study and the
+# piles poured in layers (model.runs.studies.pour_run), the filler-stiffness study and the
 # elastic states that explain the root. Kept in this one block.
 
 #: the pour meshes, full build: apex 0.0025 H (half the scenes'; the layers of N = 40 are
@@ -1020,7 +1020,7 @@ def pour_settings() -> dict:
 
 def _pour_runs(settings) -> list:
     """(scene, overrides) of every run of the chapter, for ``settings``."""
-    from model import studies
+    from model.runs import studies
 
     runs = [studies.pour_run(slope, n, *POUR_MESH) for slope in settings["slopes"] for n in settings["layers"]]
     runs += [studies.pour_run(20.0, settings["filler_layers"], *POUR_MESH, f"construction.filler_stiffness={f:g}")
@@ -1047,7 +1047,7 @@ BOOK_RUNS.extend((POUR_CHAPTER, scene, extra) for scene, extra in _pour_runs(pou
 
 def pour(slope_deg: float, layers: int, *extra: str) -> pathlib.Path:
     """Folder of the pile poured at ``slope_deg`` in ``layers`` layers (registered run)."""
-    from model import studies
+    from model.runs import studies
 
     scene, overrides_ = studies.pour_run(slope_deg, layers, *POUR_MESH, *extra)
     return run(scene, *overrides_)

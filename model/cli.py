@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _version() -> str:
-    from .cache import package_version
+    from model.runs.cache import package_version
     return f"sandpile {package_version()}"
 
 
@@ -78,8 +78,8 @@ def _out_problem(out: pathlib.Path) -> str | None:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "point":
-        from .material import MaterialParameterError, MohrCoulomb
-        from .material_point import StrainPathError, read_strain_path, run_strain_path, write_stress_csv
+        from model.constitutive.material import MaterialParameterError, MohrCoulomb
+        from model.constitutive.material_point import StrainPathError, read_strain_path, run_strain_path, write_stress_csv
         try:
             material = MohrCoulomb(E=args.E, nu=args.nu, cohesion=args.c, friction_deg=args.phi,
                                    dilatancy_deg=args.psi)
@@ -88,7 +88,7 @@ def main(argv=None) -> int:
             return _fail(str(exc))
         write_stress_csv(run_strain_path(material, strains), sys.stdout)
         return 0
-    from .scene import SceneError, available_scenes, key_reference_text, load_scene
+    from model.scenes.schema import SceneError, available_scenes, key_reference_text, load_scene
     if args.command == "scenes":
         print("\n".join(available_scenes()))
         return 0
@@ -100,15 +100,15 @@ def main(argv=None) -> int:
         return 0
     from meshes.pile import MeshParameterError
 
-    from .material import MaterialParameterError
+    from model.constitutive.material import MaterialParameterError
     try:
         scene = load_scene(args.scene, args.overrides)
         if "domain" in scene:
-            from .general_problem import check_general
+            from model.runs.general_problem import check_general
             check_general(scene)  # the file's groups against the boundary table
         else:
-            from .pile_problem import problem_from_scene
-            from .states import resolve_start_from
+            from model.runs.pile_problem import problem_from_scene
+            from model.runs.states import resolve_start_from
             problem_from_scene(scene)  # every check that does not need a mesh
             resolve_start_from(scene)
     except SceneError as exc:
@@ -117,7 +117,7 @@ def main(argv=None) -> int:
         return _fail(f"mesh: {exc}")
     except MaterialParameterError as exc:
         return _fail(f"material: {exc}")
-    from .run import default_out_dir, run_scene
+    from model.runs.run import default_out_dir, run_scene
     out = args.out or default_out_dir(scene, args.overrides)
     problem = _out_problem(out)
     if problem:

@@ -25,8 +25,8 @@ class Run:
 @pytest.fixture(scope="session")
 def run_scene_coarse(tmp_path_factory):
     """run_scene_coarse(scene, *overrides) -> Run, cached per argument list."""
-    from model.run import run_scene
-    from model.scene import load_scene
+    from model.runs.run import run_scene
+    from model.scenes.schema import load_scene
 
     cache = {}
 

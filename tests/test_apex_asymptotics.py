@@ -1,12 +1,12 @@
-"""model.apex_asymptotics: the departure exponents on synthetic fields of known form,
+"""model.analysis.apex_asymptotics: the departure exponents on synthetic fields of known form,
 and the rates of convergence on sequences of known order."""
 import math
 
 import numpy as np
 import pytest
 
-from model import apex_asymptotics as aa
-from model import wedge_analysis as wa
+from model.analysis import apex_asymptotics as aa
+from model.analysis import wedge_analysis as wa
 
 
 def _synthetic_run(f_zz, slope=20.0, plastic=None, n=60000, seed=1):

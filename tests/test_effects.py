@@ -19,14 +19,14 @@ import sys
 import numpy as np
 import pytest
 
-from model.scene import SceneError, load_scene
+from model.scenes.schema import SceneError, load_scene
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
 
 
 def _run(scene_name, overrides, tmp_path, tag, state_dir=None):
-    from model.run import run_scene
+    from model.runs.run import run_scene
     scene = load_scene(scene_name, TINY + list(overrides))
     out = tmp_path / tag
     return run_scene(scene, out, state_dir=state_dir or tmp_path / "states"), out
@@ -126,7 +126,7 @@ def test_experiment_reuses_the_stored_gravity_state(tmp_path):
 
 
 def test_stored_state_key_changes_with_the_gravity_part_only():
-    from model import states
+    from model.runs import states
     a = load_scene("basal-segment", ["basal_segment.segment=3"])
     b = load_scene("basal-segment", ["basal_segment.segment=7", "basal_segment.force=0.02"])
     c = load_scene("basal-segment", ["material.friction_deg=32", "material.dilatancy_deg=32"])
@@ -135,7 +135,7 @@ def test_stored_state_key_changes_with_the_gravity_part_only():
 
 
 def test_start_from_another_scene(tmp_path):
-    from model import states
+    from model.runs import states
     scene = tmp_path / "from.toml"
     scene.write_text(
         'effects = ["gravity", "plasticity", "basal_segment_load"]\n'
@@ -149,7 +149,7 @@ def test_start_from_another_scene(tmp_path):
     wrong.write_text(scene.read_text().replace("slope_deg = 20.0", "slope_deg = 22.0"))
     with pytest.raises(SceneError, match="differs from this scene's in geometry.slope_deg"):
         states.resolve_start_from(load_scene(str(wrong)))
-    from model.run import run_scene
+    from model.runs.run import run_scene
     base, _ = _run("basal-segment", ["base.segments=6", "basal_segment.segment=2"], tmp_path, "base")
     summary = run_scene(loaded, tmp_path / "from", state_dir=tmp_path / "states")
     assert summary["gravity_state"]["source"] == "stored"
@@ -158,9 +158,9 @@ def test_start_from_another_scene(tmp_path):
 
 def test_a_state_from_another_mesh_is_refused(tmp_path):
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
-    from model.solver import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.fem.solver import ElastoplasticSolver
 
     solvers = []
     for size in (0.1, 0.12):
@@ -175,9 +175,9 @@ def test_a_state_from_another_mesh_is_refused(tmp_path):
 # ---------------------------------------------------------- released support
 def test_releasing_a_support_keeps_the_equilibrium(tmp_path):
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
-    from model.solver import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.fem.solver import ElastoplasticSolver
 
     problem = problem_from_scene(load_scene("basal-segment", TINY + ["base.segments=6", "basal_segment.segment=4"]))
     domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
@@ -237,7 +237,7 @@ def _cut_scene(tmp_path, mode_lines):
 
 def test_general_mesh_scene_ramps_to_collapse_like_the_api(tmp_path):
     from model import limit_load
-    from model.run import run_scene
+    from model.runs.run import run_scene
     rtol = 0.02
     path = _cut_scene(tmp_path, f'mode = "ramp-to-collapse"\ncollapse_rtol = {rtol}\ninitial_factor = 0.7')
     summary = run_scene(load_scene(str(path)), tmp_path / "out")
@@ -269,7 +269,7 @@ def test_live_load_on_ponderable_soil_holds_gravity(tmp_path):
     first and held (main factor 1), the pressure is the probe factor."""
     from meshes import benchmarks as bm
     from model import limit_load
-    from model.material import MohrCoulomb
+    from model.constitutive.material import MohrCoulomb
     spec = bm.strip_footing_level(0, 30.0)
     problem = limit_load.build_problem(
         bm.benchmark_msh_path(spec), {"axis": "roller_x", "side": "roller_x", "base": "fixed",
@@ -303,7 +303,7 @@ def test_steep_cohesive_pile_reports_its_collapse_load_factor(tmp_path):
     """theta > phi with c > 0: the pile stands up to a load factor; ramp-to-collapse
     brackets it, and a plain gravity run with a weaker c stops there with exit code 1,
     keeping the last converged state and saying where."""
-    from model.run import run_scene
+    from model.runs.run import run_scene
     rtol = 0.02
     ramp = run_scene(load_scene("below-repose", STEEP + ["material.cohesion=0.03", "loading.mode=ramp-to-collapse",
                                                           "loading.initial_factor=0.5", f"loading.collapse_rtol={rtol}"]),
@@ -357,9 +357,9 @@ def test_pouring_in_layers_changes_the_stresses_and_only_maps_placed_points(tmp_
 
 def test_return_map_runs_on_placed_points_only():
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
-    from model.solver import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.fem.solver import ElastoplasticSolver
 
     problem = problem_from_scene(load_scene("below-repose", TINY))
     domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
@@ -383,8 +383,8 @@ def test_layers_are_refused_with_experiments():
 def test_weightless_general_scene_has_no_gravity_integral(tmp_path):
     """effects without gravity: the body-force integral is not even compiled."""
     from model import limit_load
-    from model.run import run_scene
-    from model.scene import validate
+    from model.runs.run import run_scene
+    from model.scenes.schema import validate
     scene = limit_load.benchmark_scene("footing", 0)
     data = {k: v for k, v in scene.items() if k != "source"}
     data["loading"] = {"steps": 2, "target": 5.0}

@@ -1,4 +1,4 @@
-"""Eigenvalues of the traction-free elastic wedge (model.elastic_wedge) against known
+"""Eigenvalues of the traction-free elastic wedge (model.analysis.elastic_wedge) against known
 cases and an independent construction of the boundary-value problem.
 
 Known cases (exact or from Williams 1952): the half-plane (opening 180 deg), the crack
@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from model import elastic_wedge as ew
+from model.analysis import elastic_wedge as ew
 
 
 def test_half_plane_roots_are_the_integers():

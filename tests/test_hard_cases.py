@@ -16,9 +16,9 @@ from conftest import COARSE, REPO
 
 def _layer(nu, phi, nx, ny, width, steps=1, degree=2):
     """A gravity-loaded layer of height 1 on a rough base with rollers on both sides."""
-    from model import fem_compat as fc
-    from model.material import MohrCoulomb
-    from model.solver import DirichletSpec, ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.constitutive.material import MohrCoulomb
+    from model.fem.solver import DirichletSpec, ElastoplasticSolver
 
     domain, facet_tags = fc.rectangle_mesh(width, 1.0, nx, ny)
     material = MohrCoulomb(E=1000.0, nu=nu, cohesion=0.0, friction_deg=phi, dilatancy_deg=phi)

@@ -1,4 +1,4 @@
-"""General meshes and limit loads (model/limit_load.py, meshes/benchmarks.py).
+"""General meshes and limit loads (model/limit_load/, meshes/benchmarks.py).
 
 The mapping validation, a patch test of the mapping on a gmsh square (elastic closed
 form), the bracketing logic on a stand-in solver with a known collapse multiplier, and
@@ -15,8 +15,8 @@ gmsh = pytest.importorskip("gmsh")
 
 from meshes import benchmarks as bm  # noqa: E402
 from model import limit_load as ll  # noqa: E402
-from model.material import MohrCoulomb  # noqa: E402
-from model.solver import SolveFailed, StepRecord  # noqa: E402
+from model.constitutive.material import MohrCoulomb  # noqa: E402
+from model.fem.solver import SolveFailed, StepRecord  # noqa: E402
 
 SQUARE_CELL_TAG = 7
 BOTTOM, RIGHT, TOP, LEFT = 11, 12, 13, 14

@@ -1,4 +1,4 @@
-"""Tests of the Mohr-Coulomb return map (model/material.py).
+"""Tests of the Mohr-Coulomb return map (model/constitutive/material.py).
 
 Tension positive; stress [sxx, syy, szz, sxy]; strain [exx, eyy, ezz, exy]
 with tensor shear strain.  Reference results are computed independently of
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from model.material import (
+from model.constitutive.material import (
     APEX,
     ELASTIC,
     LEFT_EDGE,

@@ -1,12 +1,12 @@
-"""Tests of the material-point driver (model/material_point.py)."""
+"""Tests of the material-point driver (model/constitutive/material_point.py)."""
 import io
 import math
 
 import numpy as np
 import pytest
 
-from model.material import ELASTIC, MohrCoulomb
-from model.material_point import StrainPathError, read_strain_path, run_strain_path, write_stress_csv
+from model.constitutive.material import ELASTIC, MohrCoulomb
+from model.constitutive.material_point import StrainPathError, read_strain_path, run_strain_path, write_stress_csv
 
 E, NU = 1000.0, 0.3
 

@@ -13,10 +13,10 @@ from conftest import COARSE
 
 def _solver(scene_name, *overrides, **settings):
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
-    from model.scene import load_scene
-    from model.solver import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import load_scene
+    from model.fem.solver import ElastoplasticSolver
 
     problem = problem_from_scene(load_scene(scene_name, COARSE + list(overrides)))
     newton = dataclasses.replace(problem.newton, **settings)
@@ -49,7 +49,7 @@ def test_non_associated_perfectly_plastic_tangent_is_not_elliptic():
     """The cause of the stall: for psi < phi the main-plane tangent has an acoustic tensor
     with a negative determinant in some direction (loss of ellipticity), for psi = phi it
     is singular (det = 0, the shear band of the limit state) but not negative."""
-    from model.material import MAIN_PLANE, MohrCoulomb
+    from model.constitutive.material import MAIN_PLANE, MohrCoulomb
 
     trial = np.array([[-1.0, -4.0, -2.0, 0.3]])
     dets = {}
@@ -68,11 +68,11 @@ def test_non_associated_perfectly_plastic_tangent_is_not_elliptic():
 
 
 def test_ellipticity_module_matches_the_direct_acoustic_test():
-    """model.ellipticity (vectorised, used by the book) against the loop above: the
+    """model.constitutive.ellipticity (vectorised, used by the book) against the loop above: the
     acoustic ratio of C itself is 1, of the associated tangent 0, of psi = 0 negative and
     the same number; beta_c brackets the sign change of the blended tangent."""
-    from model.ellipticity import acoustic_ratio, viscous_ellipticity_limit
-    from model.material import MohrCoulomb
+    from model.constitutive.ellipticity import acoustic_ratio, viscous_ellipticity_limit
+    from model.constitutive.material import MohrCoulomb
 
     trial = np.array([[-2.0, -1.0, -1.5, 0.7]])
     for psi in (0.0, 15.0, 30.0):
@@ -140,7 +140,7 @@ def test_stall_detection_abandons_a_cycling_newton_early():
 def test_cohesionless_first_step_failure_stops_without_step_cuts():
     """c = 0, gravity only: the failing first step is the same problem at any size, so the
     solve stops after one attempt (with all continuations), saying why."""
-    from model.solver import SolveFailed
+    from model.fem.solver import SolveFailed
 
     solver = _solver("below-repose", "base.condition=frictionless", "solver.max_iterations=15")
     with pytest.raises(SolveFailed) as info:
@@ -153,7 +153,7 @@ def test_cohesionless_first_step_failure_stops_without_step_cuts():
 
 
 def test_with_dilatancy_is_a_validated_copy():
-    from model.material import MaterialParameterError, MohrCoulomb
+    from model.constitutive.material import MaterialParameterError, MohrCoulomb
     m = MohrCoulomb(E=1000.0, nu=0.3, cohesion=0.0, friction_deg=30.0, dilatancy_deg=30.0)
     lowered = m.with_dilatancy(5.0)
     assert lowered.dilatancy_deg == 5.0 and m.dilatancy_deg == 30.0 and lowered.friction_deg == 30.0
@@ -187,7 +187,7 @@ def test_viscous_continuation_retries_a_failed_stage_with_a_smaller_factor():
                                         ("viscous_schedule", (10.0, 1.0))])
 def test_viscous_continuation_settings_that_would_never_end_are_refused(key, value):
     """A growth factor <= 1 would repeat the same beta for ever: refused when set."""
-    from model.solver import NewtonSettings
+    from model.fem.solver import NewtonSettings
     with pytest.raises(ValueError, match=key):
         NewtonSettings(**{key: value})
 

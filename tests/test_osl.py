@@ -1,4 +1,4 @@
-"""Tests for model/osl.py: the OSL (constitutive-equation) side of Narayan & Nagel, section 2.
+"""Tests for model/analysis/osl.py: the OSL (constitutive-equation) side of Narayan & Nagel, section 2.
 
 Paper frame: r horizontal (signed in osl_stress / base_pressure, outward on the right
 flank elsewhere), z down from the apex, rho g = 1, compression positive, triples
@@ -13,8 +13,8 @@ import pytest
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
-from model import osl  # noqa: E402
-from model.wedge_theory import mohr_coulomb_ratio, principal_stresses, wedge_k  # noqa: E402
+from model.analysis import osl  # noqa: E402
+from model.analysis.wedge_theory import mohr_coulomb_ratio, principal_stresses, wedge_k  # noqa: E402
 
 PHIS = [15.0, 25.0, 30.0, 34.0, 45.0, 60.0]
 

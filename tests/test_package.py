@@ -11,7 +11,7 @@ import tomllib
 
 import pytest
 
-from model.scene import DEFAULTS, SCHEMA, key_reference, key_reference_text
+from model.scenes.schema import DEFAULTS, SCHEMA, key_reference, key_reference_text
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 SANDPILE = pathlib.Path(sys.executable).parent / "sandpile"
@@ -64,9 +64,9 @@ def test_keys_lists_every_schema_key_with_type_default_and_meaning():
                 shown = ("true" if default else "false") if isinstance(default, bool) else (
                     f'"{default}"' if isinstance(default, str) else repr(default))
                 assert line.split()[2] == shown, line
-    from model.scene import MEANINGS
+    from model.scenes.schema import MEANINGS
     missing = [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if f"{s}.{k}" not in MEANINGS]
-    assert missing == [], f"scene keys without a meaning in model.scene.MEANINGS: {missing}"
+    assert missing == [], f"scene keys without a meaning in model.scenes.schema.MEANINGS: {missing}"
     assert all(row["meaning"] for row in key_reference())
 
 

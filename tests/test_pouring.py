@@ -2,7 +2,7 @@
 wedge detection when the whole apex region is plastic.
 
 Independent facts only: the layer interfaces are the lines y = H k/N - |x| tan(theta)
-(geometry, not the code under test), a synthetic field built from model.wedge_theory in
+(geometry, not the code under test), a synthetic field built from model.analysis.wedge_theory in
 the paper frame (r outward, z down, compression positive), converted to the FE frame
 (tension positive) by paper_to_fe.
 """
@@ -16,8 +16,8 @@ import pytest
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, ROOT)
 
-from model import wedge_analysis as wa  # noqa: E402
-from model.wedge_theory import paper_to_fe, wedge_k, wedge_stress  # noqa: E402
+from model.analysis import wedge_analysis as wa  # noqa: E402
+from model.analysis.wedge_theory import paper_to_fe, wedge_k, wedge_stress  # noqa: E402
 
 SLOPE, PHI = 20.0, 30.0
 
@@ -131,7 +131,7 @@ def test_no_root_is_matched_beyond_the_tolerance():
 def test_family_members_are_in_equilibrium_and_the_roots_are_members():
     """s = k(K) u satisfies d_r s_rr + d_z s_rz = 0 and d_r s_rz + d_z s_zz = 1 (rho g = 1,
     u = z - r t) for every K, and K_a, K_p give wedge_theory's two roots (closed form)."""
-    from model import root_selection as rs
+    from model.analysis import root_selection as rs
 
     t = math.tan(math.radians(SLOPE))
     for ratio in (0.1, 0.63, 1.0, 2.7, 5.0):
@@ -149,7 +149,7 @@ def test_family_members_are_in_equilibrium_and_the_roots_are_members():
 
 
 def test_switch_on_field_is_in_equilibrium_and_free_on_the_flank():
-    from model import root_selection as rs
+    from model.analysis import root_selection as rs
 
     t = math.tan(math.radians(SLOPE))
     r, z, h = 0.3, 0.5, 1e-6
@@ -166,8 +166,8 @@ def test_switch_on_field_is_in_equilibrium_and_free_on_the_flank():
 
 def test_bonded_layer_ratio_from_the_elastic_stiffness():
     """eps_nn only (eps_tt = eps_out = 0): sigma_tt / sigma_nn from the material's own C."""
-    from model import root_selection as rs
-    from model.material import MohrCoulomb
+    from model.analysis import root_selection as rs
+    from model.constitutive.material import MohrCoulomb
 
     for nu in (0.2, 0.3, 0.45):
         stiffness = MohrCoulomb(E=1000.0, nu=nu, cohesion=0.0, friction_deg=30.0,
@@ -182,8 +182,8 @@ LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mod
 
 
 def _run(overrides, tmp_path, tag, scene_name="below-repose"):
-    from model.run import run_scene
-    from model.scene import load_scene
+    from model.runs.run import run_scene
+    from model.scenes.schema import load_scene
 
     return run_scene(load_scene(scene_name, TINY + list(overrides)), tmp_path / tag)
 

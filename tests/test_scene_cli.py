@@ -16,7 +16,7 @@ import uuid
 import pytest
 
 from model import cli
-from model.scene import DEFAULTS, SCHEMA, SceneError, available_scenes, load_scene, parse_override, validate
+from model.scenes.schema import DEFAULTS, SCHEMA, SceneError, available_scenes, load_scene, parse_override, validate
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
@@ -390,8 +390,8 @@ def test_rerun_into_a_previous_run_folder_replaces_it(tmp_path):
 def test_solver_continuation_keys_reach_the_newton_settings():
     """solver.viscous_continuation, dilatancy_continuation and stall_iterations from a
     scene end up in the solver's NewtonSettings; the scene defaults are the solver's."""
-    from model.pile_problem import problem_from_scene
-    from model.solver import NewtonSettings
+    from model.runs.pile_problem import problem_from_scene
+    from model.fem.solver import NewtonSettings
 
     default = problem_from_scene(load_scene("below-repose")).newton
     for key in ("viscous_continuation", "dilatancy_continuation", "stall_iterations"):
@@ -430,8 +430,8 @@ def test_set_booleans_accept_true_and_false(word, value):
 def test_mesh_refine_divides_every_size_and_keeps_the_scene_consistent():
     """refine = 2 halves size, apex_size and surface_size (not the grading length); the
     three-key way of refining (only mesh.size) was refused, refine is not."""
-    from model.pile_problem import problem_from_scene
-    from model.scene import mesh_sizes
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import mesh_sizes
 
     base = load_scene("below-repose")
     fine = load_scene("below-repose", ["mesh.refine=2"])
@@ -449,8 +449,8 @@ def test_mesh_refine_divides_every_size_and_keeps_the_scene_consistent():
 def test_mesh_refine_multiplies_the_cell_count(tmp_path):
     """Halving every size of a 2D mesh gives about 4x the triangles (area / h^2)."""
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
 
     counts = []
     for refine in ("0.25", "0.5"):

@@ -64,10 +64,10 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
 
     from conftest import COARSE
     from meshes.pile import pile_msh_path
-    from model import fem_compat as fc
-    from model.pile_problem import problem_from_scene
-    from model.scene import load_scene
-    from model.solver import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import load_scene
+    from model.fem.solver import ElastoplasticSolver
 
     problem = problem_from_scene(load_scene(scene, COARSE))
     domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
@@ -214,8 +214,8 @@ def test_failed_solve_keeps_last_converged_state(tmp_path):
 
 
 def test_rerun_replaces_the_output_folder_whole(tmp_path):
-    from model.run import run_scene
-    from model.scene import load_scene
+    from model.runs.run import run_scene
+    from model.scenes.schema import load_scene
 
     from conftest import COARSE
 
@@ -232,7 +232,7 @@ def test_rerun_replaces_the_output_folder_whole(tmp_path):
 def test_other_dolfinx_versions_are_refused(monkeypatch):
     import dolfinx
 
-    from model import fem_compat
+    from model.fem import compat as fem_compat
 
     monkeypatch.setattr(dolfinx, "__version__", "0.9.0")
     with pytest.raises(fem_compat.DolfinxVersionError, match="0.5"):

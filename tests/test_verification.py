@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from model import verification
+from model.runs import verification
 
 
 @pytest.mark.parametrize("slope_deg,size", [(25.0, 0.1), (35.0, 0.06)])
@@ -45,7 +45,7 @@ def test_plastic_wedge_is_discrete_equilibrium_and_fixed_point_of_return_map(slo
 
 def test_wrong_wedge_field_is_not_in_equilibrium():
     """The same check with the root for another slope fails: it can detect an error."""
-    from model import wedge_theory
+    from model.analysis import wedge_theory
     good = wedge_theory.wedge_k(20.0, 30.0).active
     wrong = wedge_theory.wedge_k(25.0, 30.0).active
     assert not np.allclose(good, wrong)

@@ -1,7 +1,7 @@
-"""Tests for model/wedge_analysis.py (FE pile vs the analytic plastic wedge).
+"""Tests for model/analysis/wedge_analysis.py (FE pile vs the analytic plastic wedge).
 
 Synthetic data sets are built in the PAPER frame (r outward, z down from the apex,
-compression positive, rho g = 1) from model.wedge_theory and converted to the FE frame
+compression positive, rho g = 1) from model.analysis.wedge_theory and converted to the FE frame
 (x, y up, tension positive, stress * unit weight) with paper_to_fe, on both flanks, so
 that the analysis has to undo every convention to pass.  One test runs a coarse real FE
 pile through the CLI.
@@ -19,8 +19,8 @@ import pytest
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, ROOT)
 
-from model import wedge_analysis as wa  # noqa: E402
-from model.wedge_theory import paper_to_fe, wedge_k, wedge_stress, yield_tilt_deg  # noqa: E402
+from model.analysis import wedge_analysis as wa  # noqa: E402
+from model.analysis.wedge_theory import paper_to_fe, wedge_k, wedge_stress, yield_tilt_deg  # noqa: E402
 
 SLOPE, PHI = 20.0, 30.0
 HEIGHT, GAMMA = 2.0, 2.5  # deliberately not 1: lengths in H, stresses / unit weight

@@ -1,4 +1,4 @@
-"""Tests for model/wedge_theory.py (outer plastic wedge of a 2D pile, paper frame).
+"""Tests for model/analysis/wedge_theory.py (outer plastic wedge of a 2D pile, paper frame).
 
 Paper frame: r outward, z down from the apex, rho g = 1, compression positive,
 stress triples [s_rr, s_rz, s_zz].  FE frame: x, y up, tension positive,
@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
-from model.wedge_theory import (  # noqa: E402
+from model.analysis.wedge_theory import (  # noqa: E402
     SLOPE_TOLERANCE_DEG,
     SlopeTooSteepError,
     fe_to_paper,

@@ -1,10 +1,10 @@
 """The paper's virtual experiments on the elastoplastic model (sections 3 and 4).
 
 Both start from the converged gravity state of a pile and add a small force under force
-control (``effects`` ``basal_segment_load`` / ``body_force_probe``; ``model.run``). The
+control (``effects`` ``basal_segment_load`` / ``body_force_probe``; ``model.runs.run``). The
 gravity state is computed once per pile and reused from the state store
-(``model.states``), so a sweep costs one gravity solve plus one small probe solve per
-position. Everything runs through ``model.cache.cached_run`` (scene content + code
+(``model.runs.states``), so a sweep costs one gravity solve plus one small probe solve per
+position. Everything runs through ``model.runs.cache.cached_run`` (scene content + code
 version), so the book re-runs nothing it has already run. Frames: FE (x horizontal, axis
 x = 0, y up, tension positive) for positions and forces.
 
@@ -12,7 +12,7 @@ x = 0, y up, tension positive) for positions and forces.
    base segments, oriented along the outer wedge's yield direction below repose
    (``basal_segment.direction = "yield"``) or vertical, is raised in increments. A
    segment "is held" when every increment converges (after at most
-   ``model.run.PROBE_STEP_CUTS`` halvings); otherwise the force held is the last
+   ``model.runs.run.PROBE_STEP_CUTS`` halvings); otherwise the force held is the last
    converged one. The paper: under the plastic wedge an infinitesimal force cannot be
    held; under the elastic region the response is stiff. The transition is compared
    with where the gravity state's bottom layer is plastic (:func:`basal_plastic_extent`)
@@ -34,8 +34,8 @@ import pathlib
 
 import numpy as np
 
-from .cache import cached_run, cached_scene_run
-from .scene import validate
+from model.runs.cache import cached_run, cached_scene_run
+from model.scenes.schema import validate
 
 #: depth of the bottom layer whose plastic fraction locates the wedge at the base (units of H)
 BOTTOM_LAYER = 0.05
@@ -82,7 +82,7 @@ def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log
     ratio, and the run folder; the transition (first segment from the axis outward that
     cannot be held); the plastic fraction of the bottom layer per segment; and the
     surface wedge's opening angle from the gravity-only run, extrapolated to the base."""
-    from .scene import load_scene
+    from model.scenes.schema import load_scene
     base = load_scene(scene, list(overrides))
     n = base["base"]["segments"]
     segments = list(range(n // 2, n)) if segments is None else list(segments)
@@ -119,7 +119,7 @@ def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log
 
 
 def _probe_cuts() -> int:
-    from .run import PROBE_STEP_CUTS
+    from model.runs.run import PROBE_STEP_CUTS
     return PROBE_STEP_CUTS
 
 

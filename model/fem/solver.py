@@ -67,8 +67,8 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from . import fem_compat as fc
-from .material import APEX, ELASTIC, MohrCoulomb, ReturnResult, equivalent_plastic_strain
+from model.fem import compat as fc
+from model.constitutive.material import APEX, ELASTIC, MohrCoulomb, ReturnResult, equivalent_plastic_strain
 
 #: stiffness of material not yet placed (layer-by-layer construction), relative to C
 SOFT_FILLER = 1e-4

@@ -1,6 +1,6 @@
 r"""What selects the root of the outer wedge: the family of near-surface states.
 
-Frames and signs. Paper frame (as :mod:`model.wedge_theory`): r outward from the axis,
+Frames and signs. Paper frame (as :mod:`model.analysis.wedge_theory`): r outward from the axis,
 z DOWN from the apex, COMPRESSION positive, rho g = 1, stress triples
 ``[s_rr, s_rz, s_zz]``; u = z - r tan(theta) >= 0 is the vertical depth below the right
 flank. The slope frame at the flank: t = (cos theta, sin theta) along the surface (down
@@ -15,7 +15,7 @@ d = u cos theta)::
 
 with ONE free number, the slope-frame lateral ratio K = sigma_tt / sigma_nn. In the
 paper frame this is k_rz = tan(theta) k_rr, k_zz = 1 + tan^2(theta) k_rr (the relations
-of :func:`model.wedge_theory.wedge_k`). The Mohr-Coulomb criterion (c = 0) holds on the
+of :func:`model.analysis.wedge_theory.wedge_k`). The Mohr-Coulomb criterion (c = 0) holds on the
 family at two values of K, the active root K_a (low along-slope stress) and the passive
 root K_p (high); for K_a < K < K_p the state is below yield. So a loading that builds
 the near-surface stress elastically until yield selects the root on the side where its
@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from . import wedge_theory as wt
+from model.analysis import wedge_theory as wt
 
 __all__ = ["slope_frame", "lateral_ratio", "family_k", "root_ratios", "bonded_layer_ratio",
            "switch_on_elastic_stress", "family_mobilisation", "near_surface_ratio"]
@@ -112,7 +112,7 @@ SURFACE_SECTOR_DEG = 10.0
 
 def near_surface_ratio(run, depth_window=(0.01, 0.05), sector_deg=None) -> dict:
     """K of an FE run's stress in the surface sector psi_s < ``sector_deg`` of a depth
-    window (``run``: a :class:`model.wedge_analysis.PileRun`; paper frame): the
+    window (``run``: a :class:`model.analysis.wedge_analysis.PileRun`; paper frame): the
     least-squares k of s = k u there (weights w u, as ``wedge_analysis.fit_k``) and its
     K; also the weighted median of the pointwise K. ``sector_deg`` None: SURFACE_SECTOR_DEG."""
     sector_deg = SURFACE_SECTOR_DEG if sector_deg is None else float(sector_deg)

@@ -2,10 +2,10 @@ r"""The FE pile near its apex: the elastic core's departure from the scaling for
 rates of convergence under mesh refinement.
 
 Pure numpy post-processing of run folders (read with
-:func:`model.wedge_analysis.load_run`); no dolfinx.
+:func:`model.analysis.wedge_analysis.load_run`); no dolfinx.
 
 Frames and sign conventions: everything here is in the paper frame of
-:mod:`model.wedge_analysis` (``r = |x|`` outward from the axis, ``z`` down from the
+:mod:`model.analysis.wedge_analysis` (``r = |x|`` outward from the axis, ``z`` down from the
 apex, **compression positive**, stresses divided by ``rho g`` so ``rho g = 1``, depths in
 units of ``H``; ``S / S0 = r tan(theta) / z``, 0 on the axis and 1 on the surface).
 
@@ -14,7 +14,7 @@ The departure from the scaling form
 Under the scaling form ``s_ij = z f_ij(r/z)`` the profile ``f = s / z`` at fixed
 ``S / S0`` does not depend on the depth.  If the field near the apex is instead the
 degree-1 solution plus a homogeneous elastic field ``rho^(lambda - 1)`` (an eigen-field
-of the wedge, :mod:`model.elastic_wedge`) forced from far away, then
+of the wedge, :mod:`model.analysis.elastic_wedge`) forced from far away, then
 
 .. math::  f(z) = f_0 + b\,z^{m},\qquad m = \mathrm{Re}\,\lambda - 2
 
@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import wedge_analysis as wa
+from model.analysis import wedge_analysis as wa
 
 __all__ = [
     "CORE_DEPTHS",

@@ -10,7 +10,7 @@
    * ``'free'``       traction free (also every boundary group the mapping leaves out),
    * ``('traction', name)``  the traction ``loads[name](x, n) -> ufl vector``,
 
-   and builds the plane-strain Mohr-Coulomb :class:`~model.solver.ElastoplasticSolver`.
+   and builds the plane-strain Mohr-Coulomb :class:`~model.fem.solver.ElastoplasticSolver`.
    Everything is checked before any dolfinx object exists: an unknown condition
    (:class:`UnknownConditionError`), a group missing from the file or a cell group used
    as a boundary (:class:`MissingGroupError`), a traction name without a load or a load
@@ -70,9 +70,9 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from . import fem_compat as fc
-from .material import MohrCoulomb
-from .solver import DirichletSpec, ElastoplasticSolver, NewtonSettings, ProbeLoad, SolveFailed
+from model.fem import compat as fc
+from model.constitutive.material import MohrCoulomb
+from model.fem.solver import DirichletSpec, ElastoplasticSolver, NewtonSettings, ProbeLoad, SolveFailed
 
 CONDITIONS = ("fixed", "roller_x", "roller_y", "free")
 #: a bracket whose last converged state keeps this fraction of the initial secant
@@ -668,21 +668,18 @@ def main(argv=None) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(main())
-
 
 # ------------------------------------------------------------ as scenes
 def benchmark_scene(kind: str, level: int = 0, friction_deg: float = 30.0, rtol: float = 1e-2,
                     cohesion: float | None = None) -> dict:
     """The vertical cut (``kind='cut'``) or the strip footing (``'footing'``) as a
     validated general-mesh scene in ramp-to-collapse mode, with the conditions of
-    :func:`vertical_cut` / :func:`strip_footing`; run it with ``model.run.run_scene`` or
-    ``model.cache.cached_scene_run``. ``summary["collapse_load_factor"]`` times
+    :func:`vertical_cut` / :func:`strip_footing`; run it with ``model.runs.run.run_scene`` or
+    ``model.runs.cache.cached_scene_run``. ``summary["collapse_load_factor"]`` times
     ``H / c`` (cut) or ``q / c`` (footing, q = c) is the benchmark's factor."""
     from meshes import benchmarks as bm
 
-    from .scene import validate
+    from model.scenes.schema import validate
     if kind == "cut":
         c = 0.15 if cohesion is None else cohesion
         path = bm.benchmark_msh_path(bm.vertical_cut_level(level))

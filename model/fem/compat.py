@@ -12,7 +12,7 @@ dolfinx means editing this one file. The 0.5 specifics used (see ../shared/PLATF
   Debian's 0.5.2, so .msh files are opened with gmsh and converted from the model);
 * ``fem.petsc`` assembly with ``apply_lifting``/``set_bc``; field output evaluates
   compiled expressions at the cell vertices (``cell_vertex_evaluator``; the XDMF file is
-  written by ``model/field_series.py`` without dolfinx's XDMFFile).
+  written by ``model/runs/field_series.py`` without dolfinx's XDMFFile).
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def require_supported_dolfinx() -> None:
     if not dolfinx.__version__.startswith(SUPPORTED):
         raise DolfinxVersionError(
             f"this project is written for dolfinx {SUPPORTED}x (Debian 12's python3-dolfinx-real); "
-            f"found {dolfinx.__version__}: port model/fem_compat.py first")
+            f"found {dolfinx.__version__}: port model/fem/compat.py first")
 
 
 require_supported_dolfinx()
@@ -294,7 +294,7 @@ def rectangle_mesh(width: float, height: float, nx: int, ny: int, comm=MPI.COMM_
 
 def num_owned_dofs(V) -> int:
     """Owned dofs of V on this rank, unrolled (blocks times block size); dof indices
-    below this are owned, the others ghosts (added for model/limit_load.py)."""
+    below this are owned, the others ghosts (added for model/limit_load/)."""
     return V.dofmap.index_map.size_local * V.dofmap.index_map_bs
 
 

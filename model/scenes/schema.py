@@ -41,7 +41,7 @@ import math
 import pathlib
 import tomllib
 
-SCENE_DIR = pathlib.Path(__file__).parent / "scenes"
+SCENE_DIR = pathlib.Path(__file__).resolve().parent
 
 
 class SceneError(ValueError):

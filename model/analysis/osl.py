@@ -4,7 +4,7 @@ Reference: ``/work/shared/paper/narayan-nagel-incipient-failure-in-sandpile-mode
 section 2 ("Constitutive equation models"), which builds on the oriented-stress-linearity
 (OSL) closure of Bouchaud, Cates & Claudin (1995) and Wittmer, Cates & Claudin (1996/97).
 
-Frame and conventions (the same as :mod:`model.wedge_theory`)
+Frame and conventions (the same as :mod:`model.analysis.wedge_theory`)
 --------------------------------------------------------------
 * ``r`` horizontal, ``z`` DOWNWARD from the apex, rho g = 1, COMPRESSION POSITIVE, stress
   triples ordered ``[s_rr, s_rz, s_zz]`` (last axis).
@@ -188,7 +188,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from model.wedge_theory import wedge_k, wedge_stress
+from model.analysis.wedge_theory import wedge_k, wedge_stress
 
 __all__ = [
     "NoOuterRegionError",
@@ -320,7 +320,7 @@ def _require_outer(member: OSLMember) -> None:
 def outer_k(phi_deg: float) -> np.ndarray:
     """Outer-state coefficients k = [cos^2 phi, sin phi cos phi, 1 + sin^2 phi].
 
-    Taken from :func:`model.wedge_theory.wedge_k` at slope = friction = phi (the double
+    Taken from :func:`model.analysis.wedge_theory.wedge_k` at slope = friction = phi (the double
     root, where the active and passive roots coincide); s = k (z - r tan phi).
     """
     _phi_rad(phi_deg)
@@ -331,7 +331,7 @@ def outer_stress(r, z, phi_deg: float) -> np.ndarray:
     """Outer (Coulomb, at-failure) stress at SIGNED r: s_rr, s_zz even, s_rz odd in r.
 
     ``k (z - |r| tan phi)`` with the s_rz component multiplied by sign(r) (sign(0) = +1),
-    via :func:`model.wedge_theory.wedge_stress`.  Returned everywhere (no masking).
+    via :func:`model.analysis.wedge_theory.wedge_stress`.  Returned everywhere (no masking).
     """
     r = np.asarray(r, dtype=float)
     side = np.where(r < 0.0, -1.0, 1.0)

@@ -2,7 +2,7 @@ r"""Checks of a finite-element pile against the analytic plastic wedge.
 
 Pure numpy post-processing of a run folder written by ``python -m model run``
 (``stress_qp.npz`` + ``summary.json``); no dolfinx.  The analytic side is
-:mod:`model.wedge_theory`, used as is.
+:mod:`model.analysis.wedge_theory`, used as is.
 
 Frames and sign conventions
 ---------------------------
@@ -13,7 +13,7 @@ Frames and sign conventions
   this doubles all weights uniformly and changes no ratio below).
 * Paper frame (everything this module reports): ``r = |x|`` outward from the
   axis, ``z = H - y`` DOWN from the apex, COMPRESSION positive, stress triples
-  ``[s_rr, s_rz, s_zz]``, converted by :func:`model.wedge_theory.fe_to_paper`
+  ``[s_rr, s_rz, s_zz]``, converted by :func:`model.analysis.wedge_theory.fe_to_paper`
   (``s_rr = -sxx``, ``s_zz = -syy``, ``s_rz = sign(x) sxy``), and divided by
   the unit weight ``gamma = rho g`` so that the theory's ``rho g = 1`` holds:
   ``s = -sigma_FE / gamma``.  Lengths stay in the run's units; depths handed
@@ -32,9 +32,9 @@ The theory being tested (Narayan & Nagel, sec. 3)
 --------------------------------------------------
 If the stresses take the scaling form ``sigma_ij = z f_ij(r/z)`` then the
 outermost region is plastic and there ``s_ij = k_ij u`` with ``k`` one of the
-two roots of :func:`model.wedge_theory.wedge_k` (active or passive; they
+two roots of :func:`model.analysis.wedge_theory.wedge_k` (active or passive; they
 coincide at theta = phi).  The slip-line family that is vertical at repose
-then has the tilt :func:`model.wedge_theory.yield_tilt_deg`.  This module
+then has the tilt :func:`model.analysis.wedge_theory.yield_tilt_deg`.  This module
 measures, on the FE field:
 
 1. :func:`self_similarity` - whether, and over which depth range, ``s / z``
@@ -48,7 +48,7 @@ measures, on the FE field:
    tilt of the near-vertical family;
 5. :func:`wedge_summary` - everything above for one run folder, JSON-ready.
 
-Command line: ``python -m model.wedge_analysis RUN_DIR [--write]`` prints the
+Command line: ``python -m model.analysis.wedge_analysis RUN_DIR [--write]`` prints the
 summary (``--write`` also stores it under ``"wedge"`` in the run's
 ``summary.json``).
 """
@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import wedge_theory as wt
+from model.analysis import wedge_theory as wt
 
 __all__ = [
     "PileRun",
@@ -692,7 +692,7 @@ def fit_k(run: PileRun, region) -> KFit:
 
         k_ij = sum_p w_p u_p s_ij(p) / sum_p w_p u_p^2
 
-    Compared with both roots of :func:`model.wedge_theory.wedge_k`:
+    Compared with both roots of :func:`model.analysis.wedge_theory.wedge_k`:
     ``rel_to_root = ||k_fe - k_root|| / ||k_root||`` (Euclidean norm of the
     triple); ``k_rel_error`` is the distance to the nearer root and
     ``matched_root`` that root ('double' at repose) when it is within
@@ -774,7 +774,7 @@ def k_by_sector(run: PileRun, region: WedgeRegion, root: str | None = None) -> d
 @dataclass
 class YieldDirections:
     """Result of :func:`yield_directions` (degrees from the downward vertical,
-    positive = tilted outward, as in :func:`model.wedge_theory.yield_tilt_deg`)."""
+    positive = tilted outward, as in :func:`model.analysis.wedge_theory.yield_tilt_deg`)."""
 
     tilt_mean_deg: float
     tilt_std_deg: float
@@ -801,8 +801,8 @@ def yield_directions(run: PileRun, region, root: str | None = None) -> YieldDire
     r"""FE principal directions and slip-line tilt in a region, vs the analytic root.
 
     Pointwise, from the FE stress in the paper frame
-    (:func:`model.wedge_theory.principal_stresses` and
-    :func:`model.wedge_theory.slip_line_angles_deg`)::
+    (:func:`model.analysis.wedge_theory.principal_stresses` and
+    :func:`model.analysis.wedge_theory.slip_line_angles_deg`)::
 
         alpha = 0.5 atan2(2 s_rz, s_zz - s_rr)      (major compression)
         tilt  = alpha - (45 - phi/2)                 (the 'minus' family)
@@ -810,7 +810,7 @@ def yield_directions(run: PileRun, region, root: str | None = None) -> YieldDire
     angles from the DOWNWARD vertical, positive = the line's lower end is
     further from the axis (tilted outward), in (-90, 90]; ``tilt`` is the
     family that is vertical at repose, the one returned by
-    :func:`model.wedge_theory.yield_tilt_deg`.  (These are slip lines only
+    :func:`model.analysis.wedge_theory.yield_tilt_deg`.  (These are slip lines only
     where the Mohr-Coulomb criterion is saturated; in the wedge it is.)
     Weighted mean, weighted standard deviation and weighted 5/50/95 %
     quantiles over the region (weights = quadrature weights).  The analytic
@@ -990,7 +990,7 @@ def _write_into_summary(run_dir: pathlib.Path, wedge: dict) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m model.wedge_analysis", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m model.analysis.wedge_analysis", description=__doc__.splitlines()[0])
     ap.add_argument("run_dir")
     ap.add_argument("--window", nargs=2, type=float, metavar=("ZLO", "ZHI"), help="depth window in H")
     ap.add_argument("--write", action="store_true", help="store the result under 'wedge' in summary.json")

@@ -1,7 +1,7 @@
 r"""The flow-rule study: does the dilatancy angle psi enter the stress, and does a static
 state exist at the angle of repose for psi < phi (c = 0)?
 
-Everything here works on finished runs (``model.cache.cached_run`` folders) or builds
+Everything here works on finished runs (``model.runs.cache.cached_run`` folders) or builds
 them; nothing is a figure. Used by book chapter 7 and ``tests/test_flow_rule_study.py``.
 
 Physics being tested. In a plastic region attached to a traction-free surface the stress
@@ -49,9 +49,9 @@ import time
 
 import numpy as np
 
-from . import wedge_analysis as wa
-from .cache import cached_run, code_version, run_cache_dir
-from .scene import load_scene
+from model.analysis import wedge_analysis as wa
+from model.runs.cache import cached_run, code_version, run_cache_dir
+from model.scenes.schema import load_scene
 
 #: the axis region of ``pointwise_difference``: S / S0 below this, depth window (z / H)
 AXIS_S_FRACTION = 1.0 / 3.0
@@ -231,7 +231,7 @@ def displacement_growth(cohesions, displacements) -> float | None:
 
 
 # ------------------------------------------------------------------ a path from below
-#: sub-folder of the run cache (``model.cache.run_cache_dir``) holding cohesion-reduction paths
+#: sub-folder of the run cache (``model.runs.cache.run_cache_dir``) holding cohesion-reduction paths
 PATH_CACHE_NAME = "cohesion-reduction"
 
 
@@ -247,7 +247,7 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     (largest |u| / H at the nodes, FE frame; None where not converged), "plastic_fraction",
     "reason"}], "cells", "last_converged_cohesion", "time_s", "stress_qp" (the npz of the
     last converged state, as in a run folder: FE frame, tension positive, mirrored)};
-    cached (JSON, in ``cache_dir``, default ``model.cache.run_cache_dir() /
+    cached (JSON, in ``cache_dir``, default ``model.runs.cache.run_cache_dir() /
     PATH_CACHE_NAME``) by the resolved scene, the cohesions and the code version."""
     cohesions = [float(c) for c in cohesions]
     if len(cohesions) < 2 or any(not (c >= 0 and math.isfinite(c)) for c in cohesions) \
@@ -286,9 +286,9 @@ def reduction_state(result: dict, scene_name: str, overrides=()) -> wa.PileRun:
 
 def _cohesion_reduction(scene, cohesions, log):
     from meshes.pile import pile_msh_path
-    from . import fem_compat as fc
-    from .pile_problem import problem_from_scene
-    from .solver import ElastoplasticSolver, SolveFailed
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.fem.solver import ElastoplasticSolver, SolveFailed
 
     t0 = time.perf_counter()
     problem = problem_from_scene(scene)
@@ -327,7 +327,7 @@ def _cohesion_reduction(scene, cohesions, log):
             stages[-1]["max_displacement"] = None   # (no state at this cohesion)
         if log:
             log(f"cohesion {c:g}: {reason}")
-    from .run import gather_quadrature_data
+    from model.runs.run import gather_quadrature_data
     if stages[-1]["converged"]:
         data = gather_quadrature_data(solver, problem.mesh_spec.half)
     else:   # back to the last converged cohesion

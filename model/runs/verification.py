@@ -31,10 +31,10 @@ import ufl
 
 from meshes.pile import AXIS, BASE, PileMeshSpec, pile_msh_path
 
-from . import fem_compat as fc
-from . import wedge_theory
-from .material import MohrCoulomb
-from .solver import DirichletSpec, ElastoplasticSolver
+from model.fem import compat as fc
+from model.analysis import wedge_theory
+from model.constitutive.material import MohrCoulomb
+from model.fem.solver import DirichletSpec, ElastoplasticSolver
 
 
 def elastic_wedge_stress(x, y, slope_deg, height=1.0, nu=0.3, unit_weight=1.0, xp=np):

@@ -32,11 +32,11 @@ import time
 import ufl
 from mpi4py import MPI
 
-from . import fem_compat as fc
-from . import limit_load
-from .pile_problem import material_from_scene, newton_from_scene
-from .scene import SceneError
-from .solver import SolveFailed
+from model.fem import compat as fc
+from model import limit_load
+from model.runs.pile_problem import material_from_scene, newton_from_scene
+from model.scenes.schema import SceneError
+from model.fem.solver import SolveFailed
 
 
 def mesh_path(scene: dict) -> pathlib.Path:
@@ -76,7 +76,7 @@ def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
 
 def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overrides=()) -> dict:
     """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
-    from .run import UNITS, _say_to, default_out_dir, provenance, write_run_folder
+    from model.runs.run import UNITS, _say_to, default_out_dir, provenance, write_run_folder
 
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)

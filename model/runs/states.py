@@ -33,7 +33,7 @@ import uuid
 
 import numpy as np
 
-from .scene import SceneError, load_scene
+from model.scenes.schema import SceneError, load_scene
 
 GRAVITY_EFFECTS = ("gravity", "plasticity", "construction")
 
@@ -62,7 +62,7 @@ def gravity_part(scene: dict) -> dict:
 
 
 def state_key(scene: dict) -> str:
-    from .cache import code_version
+    from model.runs.cache import code_version
     payload = json.dumps(gravity_part(scene), sort_keys=True) + code_version()
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 

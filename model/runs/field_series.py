@@ -27,7 +27,7 @@ cells), with
 The heavy data go to ``fields.bin`` (raw little-endian float64 / int64, referenced with
 ``Format="Binary"`` and a byte offset). dolfinx 0.5's XDMFFile is not used: it writes each
 function as a separate temporal grid and cannot write a mirrored mesh. The only dolfinx
-calls (cell-vertex values through compiled expressions) are in ``model/fem_compat.py``.
+calls (cell-vertex values through compiled expressions) are in ``model/fem/compat.py``.
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ import pathlib
 
 import numpy as np
 
-from . import fem_compat as fc
+from model.fem import compat as fc
 
 STRESS_NAMES = ("sxx", "syy", "szz", "sxy")
 DERIVED_NAMES = ("p", "q", "mobilised_friction")

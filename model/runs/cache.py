@@ -23,10 +23,10 @@ import subprocess
 
 from meshes.pile import user_cache_dir
 
-from .scene import load_scene
+from model.scenes.schema import load_scene
 
 #: the folder holding the model/ and meshes/ packages (the repository, or site-packages)
-REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 #: environment variable naming the run cache folder
 RUN_CACHE_ENV = "SANDPILE_RUN_CACHE"
@@ -96,6 +96,6 @@ def cached_scene_run(scene: dict, log=None, overrides=()) -> pathlib.Path:
     recorded in its summary (the key is the resolved scene's)."""
     folder = run_cache_dir() / f"{scene['name']}-{scene_key(scene)}"
     if not (folder / "summary.json").exists():
-        from .run import run_scene   # (dolfinx is imported only when a run is needed)
+        from model.runs.run import run_scene   # (dolfinx is imported only when a run is needed)
         run_scene(scene, folder, log=log, overrides=overrides)
     return folder

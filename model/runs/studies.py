@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import json
 
-from .cache import cached_run
-from . import wedge_theory
+from model.runs.cache import cached_run
+from model.analysis import wedge_theory
 
 # apex element sizes (relative to H) of the refinement levels
 REFINEMENT_APEX_SIZES = (0.01, 0.005, 0.0025)

@@ -11,7 +11,7 @@ directory, ``results/<scene>+<overrides>/`` for a run with overrides; see
   area and by quadrature point, the global equilibrium check (base reaction against
   weight), the software versions, and ``null_means`` for every null it holds;
 * ``fields.xdmf`` (+ ``fields.bin``) for ParaView, one time value per load step, whole
-  pile (``model.field_series``);
+  pile (``model.runs.field_series``);
 * ``stress_qp.npz``: ``x`` (N,2), ``stress`` (N,4, tension positive), ``plastic`` (N,),
   ``weight`` (N,) = quadrature weight * |J|, for the whole pile (a half pile is
   mirrored: x -> -x, sxy -> -sxy);
@@ -41,12 +41,12 @@ from mpi4py import MPI
 
 from meshes.pile import SEGMENT_TAG0, pile_msh_path
 
-from . import fem_compat as fc
-from . import states
-from .pile_problem import problem_from_scene
-from .scene import SceneError
-from .field_series import FieldSeries
-from .solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
+from model.fem import compat as fc
+from model.runs import states
+from model.runs.pile_problem import problem_from_scene
+from model.scenes.schema import SceneError
+from model.runs.field_series import FieldSeries
+from model.fem.solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
@@ -114,7 +114,7 @@ def _explain_wedge(wedge: dict) -> dict:
     criterion of ``wedge_analysis.outer_wedge`` asks."""
     import inspect
 
-    from . import wedge_analysis
+    from model.analysis import wedge_analysis
     need = inspect.signature(wedge_analysis.outer_wedge).parameters["min_points"].default
     sectors = wedge.get("wedge_sectors")
     if isinstance(sectors, dict) and sectors.get("resolved") is False and "n_points" in sectors:
@@ -170,7 +170,8 @@ def _wedge_check(scene: dict, data: dict, converged: bool):
 
     The analytic wedge is the cohesionless theory with slope <= friction angle; for other
     scenes, or a solve that stopped, the entry says why it is absent."""
-    from . import wedge_analysis, wedge_theory
+    from model.analysis import wedge_analysis
+    from model.analysis import wedge_theory
 
     g, m = scene["geometry"], scene["material"]
     if not converged:
@@ -338,7 +339,7 @@ FIELD_MEANINGS = {
 
 def provenance(scene: dict, overrides=()) -> dict:
     """What a run was: its scene file, the overrides, and the code that computed it."""
-    from .cache import provenance as code
+    from model.runs.cache import provenance as code
     return {"scene_file": scene.get("source"), "overrides": list(overrides), "code": code()}
 
 
@@ -354,7 +355,7 @@ class StepObserver:
     """Watches a solver through its log callback: after every converged step it adds a
     ``load_displacement`` record (load factor; apex settlement = -u_y at the apex (0, H),
     positive down; largest |u| over the displacement nodes), a field snapshot when fields
-    are written (``model.field_series``) and moves the progress bar. Collective: the
+    are written (``model.runs.field_series``) and moves the progress bar. Collective: the
     solver logs on every rank. Time of a step (and its record key): the load factor
     (``load_factor``); for a pile poured in layers the layer index at the end of each
     layer (``layer``); for an experiment after gravity, 1 + the probe factor
@@ -366,7 +367,7 @@ class StepObserver:
         self.records, self.seen, self.layers_done = [], 0, 0
 
     def attach(self, solver, height: float, series=None) -> None:
-        from .limit_load import point_displacement
+        from model.limit_load import point_displacement
         self.solver, self.series = solver, series
         self.apex = point_displacement(solver, (0.0, height), 1)
 
@@ -460,12 +461,12 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     linear solve), no gravity form without ``gravity``, a probe form only for an
     experiment, no XDMF / stress_qp / wedge analysis unless ``outputs`` asks. An
     experiment (probe or basal segment) starts from the stored gravity state
-    (``model.states``), computing and storing it once when missing. The summary has
+    (``model.runs.states``), computing and storing it once when missing. The summary has
     ``converged`` False (and the last converged state is written) when a solve stopped.
     ``overrides`` (the ``--set`` texts the scene was loaded with) are recorded in the
     summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it)."""
     if "domain" in scene:
-        from .general_problem import run_general
+        from model.runs.general_problem import run_general
         return run_general(scene, out_dir, log=log, comm=comm, overrides=overrides)
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
@@ -522,7 +523,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             say(f"STOPPED: {exc}")
     elif scene["loading"].get("mode", "steps") == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
-        from . import limit_load
+        from model import limit_load
         solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
                                                          linear_solver=solver.settings.linear_solver)
         wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, pathlib.Path(msh), {}, {}, {},

@@ -1,6 +1,6 @@
 """Material-point driver: stresses of the Mohr-Coulomb law along a strain path.
 
-Conventions as in :mod:`model.material`: tension positive; strain rows
+Conventions as in :mod:`model.constitutive.material`: tension positive; strain rows
 ``[exx, eyy, ezz, exy]`` with the **tensor** shear strain ``exy``; stress rows
 ``[sxx, syy, szz, sxy]``.
 
@@ -27,7 +27,7 @@ import os
 
 import numpy as np
 
-from .material import MohrCoulomb
+from model.constitutive.material import MohrCoulomb
 
 __all__ = ["StrainPathError", "STRAIN_HEADER", "STRESS_HEADER", "read_strain_path", "run_strain_path",
            "write_stress_csv"]

@@ -19,9 +19,9 @@ import math
 
 from meshes.pile import AXIS, SEGMENT_TAG0, MeshParameterError, PileMeshSpec, base_tags
 
-from .material import MaterialParameterError, MohrCoulomb
-from .scene import SceneError, mesh_sizes
-from .solver import DirichletSpec, NewtonSettings
+from model.constitutive.material import MaterialParameterError, MohrCoulomb
+from model.scenes.schema import SceneError, mesh_sizes
+from model.fem.solver import DirichletSpec, NewtonSettings
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,7 +121,7 @@ def segment_direction(scene: dict) -> tuple[float, float]:
     up it moves toward the axis: (-sign(x_segment) sin t, cos t)."""
     if scene["basal_segment"]["direction"] == "vertical":
         return (0.0, 1.0)
-    from . import wedge_theory
+    from model.analysis import wedge_theory
     g, m = scene["geometry"], scene["material"]
     tilt = math.radians(wedge_theory.yield_tilt_deg(g["slope_deg"], m["friction_deg"], root="passive"))
     spec = mesh_spec_from_scene(scene)
@@ -142,7 +142,7 @@ def segment_span(spec: PileMeshSpec, index: int) -> tuple[float, float]:
 def problem_from_scene(scene: dict) -> PileProblem:
     """Build and validate everything a run needs, before any meshing (raises SceneError)."""
     if "domain" in scene:
-        raise SceneError("a domain.msh scene is not a pile: use model.general_problem")
+        raise SceneError("a domain.msh scene is not a pile: use model.runs.general_problem")
     spec = mesh_spec_from_scene(scene)
     try:
         wedge_direction = segment_direction(scene) if "basal_segment" in scene else None

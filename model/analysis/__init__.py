@@ -1,0 +1,1 @@
+"""Analytic theory and post-processing of computed fields (numpy only; never imports fem or runs)."""

@@ -1,0 +1,1 @@
+"""Paths, provenance and atomic I/O: imports nothing else of the model."""

@@ -1,0 +1,1 @@
+"""The finite-element solver: quadrature state, problem, Newton, continuation, load stepping (dolfinx)."""

@@ -1,0 +1,1 @@
+"""Scene files (TOML) and their schema: keys, defaults, validation."""
