@@ -309,3 +309,26 @@ def node_coordinates(V) -> np.ndarray:
     """Coordinates (N, 2) of this rank's displacement nodes (owned then ghost), in the
     order of the blocks of ``V`` (dof 2 i, 2 i + 1 = node i)."""
     return V.tabulate_dof_coordinates()[:, :2]
+
+
+def point_values(function, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Values (M, value size) of ``function`` at the points (M, 2) and whether each point
+    was found in one of this rank's owned cells (0.5: ``geometry.BoundingBoxTree``,
+    ``compute_collisions`` and ``compute_colliding_cells``, then ``Function.eval``).
+    Points found nowhere on this rank get zeros."""
+    from dolfinx import geometry
+    domain = function.function_space.mesh
+    tdim = domain.topology.dim
+    x = np.zeros((len(points), 3))
+    x[:, :2] = points
+    owned = np.arange(num_owned_cells(domain), dtype=np.int32)
+    tree = geometry.BoundingBoxTree(domain, tdim, owned)
+    colliding = geometry.compute_colliding_cells(domain, geometry.compute_collisions(tree, x), x)
+    cells = np.array([links[0] if len(links) else -1 for links in (colliding.links(i) for i in range(len(x)))],
+                     dtype=np.int32)
+    found = cells >= 0
+    size = function.function_space.dofmap.index_map_bs
+    values = np.zeros((len(x), size))
+    if found.any():
+        values[found] = function.eval(x[found], cells[found]).reshape(-1, size)
+    return values, found

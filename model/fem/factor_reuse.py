@@ -1,0 +1,94 @@
+"""Reuse of an LU factorisation across Newton iterations (``solver.linear_solver = "mumps-reuse"``).
+
+The Newton system J_k d = -R_k is solved by FGMRES, right-preconditioned by the MUMPS LU
+of an earlier Jacobian J_m (m <= k): with an exact factorisation (m = k) FGMRES stops after
+one iteration; while the tangent changes little, a few iterations with the old factors
+replace a new numeric factorisation. The factorisation is renewed when the last solve
+needed ``refactor_after`` or more Krylov iterations, or when a solve with the old factors
+did not converge in ``max_krylov`` (that solve is then repeated with new factors).
+
+The linear tolerance follows Eisenstat and Walker (1996), choice 2:
+eta_k = gamma (||R_k|| / ||R_{k-1}||)^2, safeguarded by gamma eta_{k-1}^2 when that is
+above 0.1, and kept in [eta_min, eta_max]. Newton's convergence test is on the residual
+actually reached, so an inexact direction changes the path, never what is accepted.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from petsc4py import PETSc
+
+
+@dataclasses.dataclass
+class ReuseSettings:
+    max_krylov: int = 10       # FGMRES iterations allowed with old factors
+    refactor_after: int = 5    # renew the factors when the last solve took this many iterations
+    gamma: float = 0.9         # Eisenstat-Walker forcing
+    eta_max: float = 0.5
+    eta_min: float = 1e-12
+
+
+class ReusedFactorisation:
+    """A KSP (FGMRES + LU with MUMPS) that keeps its factors while they serve.
+
+    ``solve(A, b, x, residual_norm)`` solves A x = b; ``residual_norm`` is ||R_k||, the
+    norm the forcing term is computed from. Counts: ``factorisations``, ``krylov`` (the
+    iterations of every solve)."""
+
+    def __init__(self, comm, settings: ReuseSettings | None = None):
+        self.settings = settings or ReuseSettings()
+        self.ksp = PETSc.KSP().create(comm)
+        self.ksp.setType("fgmres")
+        self.ksp.setGMRESRestart(max(30, self.settings.max_krylov))
+        pc = self.ksp.getPC()
+        pc.setType("lu")
+        pc.setFactorSolverType("mumps")
+        self.factorisations = 0
+        self.krylov: list[int] = []
+        self._refactor = True
+        self._eta = self.settings.eta_max
+        self._previous_norm = None
+
+    def forcing(self, residual_norm: float) -> float:
+        """eta_k of Eisenstat-Walker choice 2 (module docstring)."""
+        s = self.settings
+        if self._previous_norm:
+            eta = s.gamma * (residual_norm / self._previous_norm) ** 2
+            floor = s.gamma * self._eta ** 2
+            if floor > 0.1:
+                eta = max(eta, floor)
+            self._eta = min(s.eta_max, max(eta, s.eta_min))
+        self._previous_norm = residual_norm
+        return self._eta
+
+    def restart(self) -> None:
+        """A new Newton solve (another load step or stage): forcing from eta_max again."""
+        self._eta, self._previous_norm = self.settings.eta_max, None
+
+    def solve(self, A, b, x, residual_norm: float) -> bool:
+        """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x."""
+        eta = self.forcing(residual_norm)
+        pc = self.ksp.getPC()
+        ok, iterations = False, 0
+        for _ in range(2):
+            fresh = self._refactor
+            pc.setReusePreconditioner(not fresh)
+            self.ksp.setOperators(A)
+            self.ksp.setTolerances(rtol=eta, atol=0.0, max_it=50 if fresh else self.settings.max_krylov)
+            self.factorisations += int(fresh)
+            try:
+                self.ksp.solve(b, x)
+                ok = self.ksp.getConvergedReason() > 0
+            except PETSc.Error:   # e.g. MUMPS on a singular tangent
+                ok = False
+            iterations = self.ksp.getIterationNumber()
+            self.krylov.append(iterations)
+            if ok or fresh:
+                break
+            self._refactor = True   # the old factors did not serve: new ones, same system
+        self._refactor = not ok or iterations >= self.settings.refactor_after
+        return ok and bool(np.all(np.isfinite(x.array_r)))
+
+    def destroy(self) -> None:
+        self.ksp.destroy()

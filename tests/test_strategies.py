@@ -1,0 +1,95 @@
+"""The solver strategies of issue 16: line searches, point interpolation between meshes.
+
+Known cases only: a quadratic potential, whose line minimum along d is known in closed
+form, and a field that P2 represents exactly."""
+import numpy as np
+import pytest
+
+from model.fem import compat as fc
+from model.fem.line_search import merit_bisection, residual_backtracking
+from model.fem.sequencing import interpolate_by_points, scaled_start
+
+K = np.array([[4.0, 1.0], [1.0, 3.0]])
+F = np.array([1.0, 2.0])
+
+
+def quadratic_trial(u0, d, log):
+    """trial(alpha) of Pi(u) = u.K u / 2 - F.u at u0 + alpha d: (||R||, R.d), R = K u - F."""
+    def trial(alpha):
+        log.append(alpha)
+        r = K @ (u0 + alpha * d) - F
+        return float(np.linalg.norm(r)), float(r @ d)
+    return trial
+
+
+def newton_direction(u0):
+    return -np.linalg.solve(K, K @ u0 - F)
+
+
+def test_merit_takes_the_full_step_when_the_slope_at_one_is_not_positive():
+    u0 = np.array([2.0, -1.0])
+    d = 0.5 * newton_direction(u0)   # half the exact step: phi(1) = R(u0 + d).d < 0
+    log = []
+    r0 = K @ u0 - F
+    result = merit_bisection(quadratic_trial(u0, d, log), float(np.linalg.norm(r0)), float(r0 @ d))
+    assert result.alpha == 1.0 and log == [1.0]
+
+
+def test_merit_bisects_toward_the_line_minimum_of_the_potential():
+    """d = m d_N (d_N the exact Newton step): R(u0 + alpha d) = (1 - m alpha) R(u0), so
+    phi(alpha) = (1 - m alpha) phi(0): phi <= 0 for alpha <= 1/m, and phi >= phi(0) / 2
+    (half the slope removed) for alpha >= 1/(2m). For m = 3 bisection tries 1 and 1/2
+    (phi > 0), then 1/4, inside [1/6, 1/3]."""
+    u0 = np.array([2.0, -1.0])
+    m = 3.0
+    d = m * newton_direction(u0)
+    log = []
+    r0 = K @ u0 - F
+    result = merit_bisection(quadratic_trial(u0, d, log), float(np.linalg.norm(r0)), float(r0 @ d))
+    assert log == [1.0, 0.5, 0.25] and result.alpha == 0.25
+    assert 1 / (2 * m) <= result.alpha <= 1 / m
+    assert result.norm == pytest.approx(abs(1 - m * result.alpha) * np.linalg.norm(r0), rel=1e-12)
+
+
+def test_merit_falls_back_to_residual_backtracking_without_descent():
+    u0 = np.array([2.0, -1.0])
+    d = -newton_direction(u0)   # an ascent direction: R(u0).d > 0
+    log_merit, log_backtrack = [], []
+    r0 = K @ u0 - F
+    a = merit_bisection(quadratic_trial(u0, d, log_merit), float(np.linalg.norm(r0)), float(r0 @ d),
+                        max_bisections=3)
+    b = residual_backtracking(quadratic_trial(u0, d, log_backtrack), float(np.linalg.norm(r0)), max_halvings=3)
+    assert log_merit == log_backtrack == [1.0, 0.5, 0.25, 0.125]
+    assert a == b
+
+
+def test_residual_backtracking_halves_until_the_residual_falls():
+    u0 = np.array([2.0, -1.0])
+    d = 4.0 * newton_direction(u0)   # ||R(u0 + alpha d)|| = |1 - 4 alpha| ||R(u0)||
+    log = []
+    r0 = K @ u0 - F
+    result = residual_backtracking(quadratic_trial(u0, d, log), float(np.linalg.norm(r0)))
+    assert log == [1.0, 0.5, 0.25] and result.alpha == 0.25
+
+
+def test_interpolation_by_points_is_exact_for_a_quadratic_field():
+    """A quadratic displacement is in P2 on both meshes: the fine interpolant equals it."""
+    def field(x):
+        return np.stack([1.0 + 2.0 * x[:, 0] - x[:, 1] + 0.5 * x[:, 0] * x[:, 1],
+                         -0.3 * x[:, 0] ** 2 + x[:, 1] ** 2 - 0.7]).T
+    coarse, _ = fc.rectangle_mesh(2.0, 1.0, 3, 2)
+    fine, _ = fc.rectangle_mesh(2.0, 1.0, 7, 5)
+    u_c = fc.new_function(fc.displacement_space(coarse, 2))
+    u_f = fc.new_function(fc.displacement_space(fine, 2))
+    u_c.x.array[:] = field(fc.node_coordinates(u_c.function_space)).reshape(-1)
+    missing = interpolate_by_points(u_c, u_f)
+    expected = field(fc.node_coordinates(u_f.function_space)).reshape(-1)
+    np.testing.assert_allclose(u_f.x.array, expected, atol=1e-12)
+    assert missing == 0
+
+
+def test_scaled_start_scales_the_converged_displacement():
+    u = np.array([1.0, -2.0, 0.5])
+    np.testing.assert_array_equal(scaled_start(u, 0.5, 1.0), 2.0 * u)
+    with pytest.raises(ValueError):
+        scaled_start(u, 0.0, 1.0)
