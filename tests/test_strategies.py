@@ -93,3 +93,51 @@ def test_scaled_start_scales_the_converged_displacement():
     np.testing.assert_array_equal(scaled_start(u, 0.5, 1.0), 2.0 * u)
     with pytest.raises(ValueError):
         scaled_start(u, 0.0, 1.0)
+
+
+def _tridiagonal(n, diagonal):
+    from petsc4py import PETSc
+    A = PETSc.Mat().createAIJ([n, n], nnz=3)
+    for i in range(n):
+        A.setValue(i, i, diagonal[i])
+        if i > 0:
+            A.setValue(i, i - 1, -1.0)
+        if i < n - 1:
+            A.setValue(i, i + 1, -1.0)
+    A.assemble()
+    return A
+
+
+@pytest.mark.parametrize("cholesky", [False, True])
+def test_reused_factorisation_keeps_factors_while_they_serve(cholesky):
+    """A 1D Laplacian (diagonal 2.5): a small change of the diagonal is solved with the old
+    factors to the forcing tolerance; a large one needs new factors."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings
+    n = 200
+    solver = ReusedFactorisation(MPI.COMM_SELF, ReuseSettings(max_krylov=10, refactor_after=5, cholesky=cholesky))
+    b = PETSc.Vec().createSeq(n)
+    b.setArray(np.linspace(1.0, 2.0, n))
+    x = b.duplicate()
+
+    def residual(A):
+        r = b.duplicate()
+        A.mult(x, r)
+        r.axpy(-1.0, b)
+        return r.norm() / b.norm()
+
+    A1 = _tridiagonal(n, np.full(n, 2.5))
+    assert solver.solve(A1, b, x, residual_norm=1.0)
+    assert solver.factorisations == 1 and solver.krylov[-1] <= 1 and residual(A1) < 1e-12
+    A2 = _tridiagonal(n, np.full(n, 2.5) * (1 + 0.01 * np.sin(np.arange(n))))
+    assert solver.solve(A2, b, x, residual_norm=0.5)   # forcing gamma (0.5 / 1)^2 = 0.225, capped at eta_max
+    assert solver.factorisations == 1 and residual(A2) <= solver.settings.eta_max
+    assert solver.krylov[-1] > 1   # (the old factors were used: FGMRES needed more than one iteration)
+    # forcing 0.9 (1e-3 / 0.5)^2 = 3.6e-6: ten iterations with the old factors of a far
+    # matrix do not reach it, so the same system is solved again with new factors
+    A3 = _tridiagonal(n, np.linspace(2.0, 40.0, n))
+    assert solver.solve(A3, b, x, residual_norm=1e-3)
+    assert solver.factorisations == 2 and residual(A3) <= 3.6e-6
+    solver.destroy()

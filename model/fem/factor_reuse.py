@@ -25,8 +25,9 @@ class ReuseSettings:
     max_krylov: int = 10       # FGMRES iterations allowed with old factors
     refactor_after: int = 5    # renew the factors when the last solve took this many iterations
     gamma: float = 0.9         # Eisenstat-Walker forcing
-    eta_max: float = 0.5
+    eta_max: float = 0.1
     eta_min: float = 1e-12
+    cholesky: bool = False     # LDL^T (MUMPS, symmetric tangent: psi = phi) instead of LU
 
 
 class ReusedFactorisation:
@@ -42,7 +43,7 @@ class ReusedFactorisation:
         self.ksp.setType("fgmres")
         self.ksp.setGMRESRestart(max(30, self.settings.max_krylov))
         pc = self.ksp.getPC()
-        pc.setType("lu")
+        pc.setType("cholesky" if self.settings.cholesky else "lu")
         pc.setFactorSolverType("mumps")
         self.factorisations = 0
         self.krylov: list[int] = []
@@ -66,9 +67,12 @@ class ReusedFactorisation:
         """A new Newton solve (another load step or stage): forcing from eta_max again."""
         self._eta, self._previous_norm = self.settings.eta_max, None
 
-    def solve(self, A, b, x, residual_norm: float) -> bool:
-        """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x."""
-        eta = self.forcing(residual_norm)
+    def solve(self, A, b, x, residual_norm: float | None = None) -> bool:
+        """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x.
+        ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton)."""
+        eta = self.forcing(b.norm() if residual_norm is None else residual_norm)
+        if self.settings.cholesky:
+            A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         pc = self.ksp.getPC()
         ok, iterations = False, 0
         for _ in range(2):

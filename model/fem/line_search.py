@@ -92,5 +92,33 @@ def merit_bisection(trial: Trial, norm_before: float, slope_before: float, max_b
     return SearchResult(best[0], norm, trials)
 
 
+def _system_trial(system, mode):
+    """trial(alpha) on a Newton system (``newton.NonlinearSystem`` with the residual
+    vector ``b`` and the direction ``du``): u moved to u0 + alpha du, stress only."""
+    taken = [0.0]
+
+    def trial(alpha):
+        system.step(alpha - taken[0])
+        taken[0] = alpha
+        system.update(mode, tangent=False)
+        norm = system.assemble_residual()
+        return norm, system.b.dot(system.du)
+    return trial
+
+
+def residual_line_search(system, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
+    """:func:`residual_backtracking` on a Newton system: (new ||R||, alpha)."""
+    result = residual_backtracking(_system_trial(system, mode), norm_before, max_halvings)
+    return result.norm, result.alpha
+
+
+def merit_line_search(system, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
+    """:func:`merit_bisection` on a Newton system: (new ||R||, alpha). Called right after
+    the linear solve, when ``b`` holds -R(u) (so phi(0) = -b . du)."""
+    slope_before = -system.b.dot(system.du)
+    result = merit_bisection(_system_trial(system, mode), norm_before, slope_before, max_halvings)
+    return result.norm, result.alpha
+
+
 #: the searches by scene name (``solver.line_search``)
-SEARCHES = ("residual", "merit")
+SEARCHES = {"residual": residual_line_search, "merit": merit_line_search}
