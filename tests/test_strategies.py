@@ -133,8 +133,8 @@ def test_reused_factorisation_keeps_factors_while_they_serve(cholesky):
     assert solver.factorisations == 1 and solver.krylov[-1] <= 1 and residual(A1) < 1e-12
     A2 = _tridiagonal(n, np.full(n, 2.5) * (1 + 0.01 * np.sin(np.arange(n))))
     assert solver.solve(A2, b, x, residual_norm=0.5)   # forcing gamma (0.5 / 1)^2 = 0.225, capped at eta_max
-    assert solver.factorisations == 1 and residual(A2) <= solver.settings.eta_max
-    assert solver.krylov[-1] > 1   # (the old factors were used: FGMRES needed more than one iteration)
+    # the old factors: A2 solved to the forcing tolerance, not exactly
+    assert solver.factorisations == 1 and 1e-12 < residual(A2) <= solver.settings.eta_max
     # forcing 0.9 (1e-3 / 0.5)^2 = 3.6e-6: ten iterations with the old factors of a far
     # matrix do not reach it, so the same system is solved again with new factors
     A3 = _tridiagonal(n, np.linspace(2.0, 40.0, n))
