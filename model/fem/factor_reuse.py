@@ -19,6 +19,8 @@ import dataclasses
 import numpy as np
 from petsc4py import PETSc
 
+from model.fem.timing import timed
+
 
 @dataclasses.dataclass
 class ReuseSettings:
@@ -37,19 +39,29 @@ class ReusedFactorisation:
     norm the forcing term is computed from. Counts: ``factorisations``, ``krylov`` (the
     iterations of every solve)."""
 
-    def __init__(self, comm, settings: ReuseSettings | None = None):
+    def __init__(self, comm, settings: ReuseSettings | None = None, null_pivots: bool = False):
         self.settings = settings or ReuseSettings()
-        self.ksp = PETSc.KSP().create(comm)
-        self.ksp.setType("fgmres")
-        self.ksp.setGMRESRestart(max(30, self.settings.max_krylov))
-        pc = self.ksp.getPC()
-        pc.setType("cholesky" if self.settings.cholesky else "lu")
-        pc.setFactorSolverType("mumps")
+        self.comm, self.null_pivots = comm, null_pivots
+        self.ksp = self._make_ksp()
         self.factorisations = 0
         self.krylov: list[int] = []
         self._refactor = True
         self._eta = self.settings.eta_max
         self._previous_norm = None
+
+    def _make_ksp(self):
+        ksp = PETSc.KSP().create(self.comm)
+        ksp.setType("fgmres")
+        ksp.setGMRESRestart(max(30, self.settings.max_krylov))
+        pc = ksp.getPC()
+        pc.setType("cholesky" if self.settings.cholesky else "lu")
+        pc.setFactorSolverType("mumps")
+        if self.null_pivots:   # (as linear.LinearSolver: MUMPS detects null pivots, ICNTL(24))
+            pc.setFactorSetUpSolverType()
+            factor = pc.getFactorMatrix()
+            factor.setMumpsIcntl(24, 1)
+            factor.setMumpsCntl(3, 1e-10)
+        return ksp
 
     def forcing(self, residual_norm: float) -> float:
         """eta_k of Eisenstat-Walker choice 2 (module docstring)."""
@@ -82,10 +94,17 @@ class ReusedFactorisation:
             self.ksp.setTolerances(rtol=eta, atol=0.0, max_it=50 if fresh else self.settings.max_krylov)
             self.factorisations += int(fresh)
             try:
+                if fresh:
+                    with timed("factorisation"):
+                        self.ksp.setUp()
                 self.ksp.solve(b, x)
                 ok = self.ksp.getConvergedReason() > 0
-            except PETSc.Error:   # e.g. MUMPS on a singular tangent
-                ok = False
+            except PETSc.Error:   # e.g. MUMPS on a singular tangent: the PC is left in an error state
+                self.ksp.destroy()
+                self.ksp = self._make_ksp()
+                self._refactor = True
+                self.krylov.append(0)
+                return False
             iterations = self.ksp.getIterationNumber()
             self.krylov.append(iterations)
             if ok or fresh:

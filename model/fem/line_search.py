@@ -119,6 +119,3 @@ def merit_line_search(system, mode, norm_before: float, max_halvings: int) -> tu
     result = merit_bisection(_system_trial(system, mode), norm_before, slope_before, max_halvings)
     return result.norm, result.alpha
 
-
-#: the searches by scene name (``solver.line_search``)
-SEARCHES = {"residual": residual_line_search, "merit": merit_line_search}

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from . import compat as fc
+import model.fem.compat as fc
 
 
 def interpolate_by_points(source, target) -> int:

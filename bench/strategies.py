@@ -1,0 +1,215 @@
+"""Issue 16, item 2: the solver strategies, measured side by side (``python -m bench strategies``).
+
+For each case (scene + overrides) and mesh level (cells ~ ``LEVELS``), every configuration
+of :data:`CONFIGS` solves the scene's complete ramp on the same mesh, each plastic solve
+between two linear elastic solves of that mesh with today's linear solver (MUMPS LU): the
+cost of a solve is reported in elastic-solve equivalents, the solve's ``timings.total``
+over the mean of its two elastic neighbours (a ratio measured back to back, so that the
+load of a shared machine cancels). Counted per solve: Newton iterations of every step (and
+of every level for mesh sequencing), numeric factorisations (PETSc events MatLUFactorNum
+and MatCholFctrNum), line-search trials that took alpha < 1, and the relative difference
+of the final displacement from today's configuration's (the "same answer" check: a
+strategy is kept only when it is faster and this is below ``SAME_ANSWER``).
+
+Mesh sequencing (:func:`sequenced_solve`) solves the scene on ``SEQUENCING_LEVELS``
+coarser meshes (every size doubled per level) first; for c = 0 under gravity alone one
+load step at the full load is the whole ramp (the problem is homogeneous of degree 1), the
+coarse displacement interpolated by point evaluation (``model.fem.sequencing``) is the
+finer level's start, and the finest level's solution is the result.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+from petsc4py import PETSc
+
+from .common import Problem, fit_exponent, median, mesh_overrides, quick, say, write_json
+from .perf import scale_for_cells
+
+#: configurations: NewtonSettings fields changed from today's (line search on ||R||, MUMPS LU, each
+#: step from the converged state); the last one is the new default of the pile scenes
+TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
+CONFIGS = {
+    "today": {},
+    "scaled start": {"homogeneous_scaling": True},
+    "scaled start + merit line search": {"homogeneous_scaling": True, "line_search": "merit"},
+    "scaled start + merit + LDLT": {"homogeneous_scaling": True, "line_search": "merit",
+                                    "linear_solver": "mumps-ldlt"},
+    "new default": {"homogeneous_scaling": True, "line_search": "merit", "linear_solver": "mumps-reuse"},
+    "new default + sequencing": {"homogeneous_scaling": True, "line_search": "merit",
+                                 "linear_solver": "mumps-reuse", "sequencing": True},
+}
+DEFAULT = "new default"
+#: a kept strategy's final displacement differs from today's by at most this (relative, l2)
+SAME_ANSWER = 1e-8
+SEQUENCING_LEVELS = 1
+#: cases: label -> (scene, overrides, configurations measured, mesh levels: full, QUICK)
+CASES = {
+    "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
+    "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT], ([20000], [2500])),
+    "below repose, c = 0": ("below-repose", [], ["today", "scaled start + merit line search", DEFAULT],
+                            ([20000], [2500])),
+    "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT], ([5000], [1200])),
+}
+#: the largest level on which every configuration runs (above it only today's and the default)
+ALL_CONFIGS_UP_TO = 20000
+
+
+def _factorisations() -> int:
+    return sum(int(PETSc.Log.Event(name).getPerfInfo()["count"]) for name in ("MatLUFactorNum", "MatCholFctrNum"))
+
+
+def _settings(pr: Problem, config: dict):
+    fields = {**TODAY, **{k: v for k, v in config.items() if k != "sequencing"}}
+    return dataclasses.replace(pr.problem.newton, **fields)
+
+
+def _elastic_seconds(pr: Problem) -> float:
+    s = pr.solver(elastic_only=True, settings=_settings(pr, {}))
+    s.solve(1)
+    seconds = s.timings.total
+    s.linear.destroy()
+    return seconds
+
+
+def _record(solvers, seconds, factorisations, converged, failure) -> dict:
+    finest = solvers[-1]
+    return {"seconds": seconds, "converged": converged, "failure": failure, "factorisations": factorisations,
+            "levels": [{"cells": s.mesh_sizes()["cells"], "iterations": [int(r.iterations) for r in s.steps]}
+                       for s in solvers],
+            "iterations": int(sum(r.iterations for s in solvers for r in s.steps)),
+            "finest_iterations": int(sum(r.iterations for r in finest.steps)),
+            "backtracked": int(sum(a < 1.0 for s in solvers for a in s.line_search_steps)),
+            "line_search_steps": int(sum(len(s.line_search_steps) for s in solvers))}
+
+
+def plain_solve(pr: Problem, config: dict) -> tuple[dict, np.ndarray]:
+    """The scene's ramp with ``config``: (record, final displacement)."""
+    from model.fem.solver import SolveFailed
+    s = pr.solver(settings=_settings(pr, config))
+    before = _factorisations()
+    converged, failure = True, None
+    try:
+        s.solve(pr.problem.steps)
+    except SolveFailed as exc:
+        converged, failure = False, str(exc)
+    out = _record([s], s.timings.total, _factorisations() - before, converged, failure)
+    u = s.u.x.array.copy()
+    s.linear.destroy()
+    return out, u
+
+
+def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[dict, np.ndarray]:
+    """Mesh sequencing (module docstring) for c = 0 under gravity alone: the coarsest mesh
+    solved by one load step, each finer one by Newton at load factor 1 from the coarser
+    solution interpolated by point evaluation."""
+    from model.fem.sequencing import interpolate_by_points
+    from model.fem.solver import SolveFailed
+    before = _factorisations()
+    solvers, seconds, converged, failure = [], 0.0, True, None
+    for level, problem in enumerate([*coarse, pr]):
+        s = problem.solver(settings=_settings(problem, config))
+        t0 = time.perf_counter()
+        if level == 0:
+            try:
+                s.solve(1)
+            except SolveFailed as exc:
+                converged, failure = False, str(exc)
+        else:
+            interpolate_by_points(solvers[-1].u, s.u)
+            result = s.newton(1.0, restart=False)
+            s.steps.append(result)
+            if result.converged:
+                s.commit()
+                s.reached_load_factor = 1.0
+            else:
+                converged, failure = False, f"level {level}: {result.reason}"
+        seconds += time.perf_counter() - t0
+        solvers.append(s)
+        if not converged:
+            break
+    out = _record(solvers, seconds, _factorisations() - before, converged, failure)
+    u = solvers[-1].u.x.array.copy()
+    for s in solvers:
+        s.linear.destroy()
+    return out, u
+
+
+def _level(scene, extra, cells, configs) -> dict:
+    base = Problem(scene)
+    from model.runs.pile_problem import mesh_spec_from_scene
+    from model.scenes.schema import load_scene
+    calibration = base.cells / mesh_spec_from_scene(load_scene(scene)).estimated_cells()
+    scale = scale_for_cells(scene, cells / calibration)
+    pr = Problem(scene, [*mesh_overrides(scale), *extra])
+    coarse = None
+    elastic = [_elastic_seconds(pr)]
+    results, u_today = {}, None
+    for name in configs:
+        config = CONFIGS[name]
+        if config.get("sequencing"):
+            if coarse is None:
+                coarse = [Problem(scene, [*mesh_overrides(scale * 2 ** k), *extra])
+                          for k in range(SEQUENCING_LEVELS, 0, -1)]
+            run, u = sequenced_solve(pr, config, coarse)
+        else:
+            run, u = plain_solve(pr, config)
+        elastic.append(_elastic_seconds(pr))
+        run["elastic_seconds"] = elastic[-2:]
+        run["cost_in_elastic_solves"] = run["seconds"] / (0.5 * sum(elastic[-2:]))
+        if name == "today":
+            u_today = u
+        if u_today is not None and run["converged"]:
+            run["difference_from_today"] = float(np.linalg.norm(u - u_today) / np.linalg.norm(u_today))
+        results[name] = run
+        say(f"strategies {scene} {' '.join(extra)} {pr.cells} cells, {name}: {run['cost_in_elastic_solves']:.1f} "
+            f"elastic solves, {run['iterations']} iterations, {run['factorisations']} factorisations, "
+            f"converged {run['converged']}")
+    return {"cells": pr.cells, "scale": scale, "dofs": pr.solver(elastic_only=True).mesh_sizes()["dofs"],
+            "elastic_seconds": elastic, "configs": results}
+
+
+def _kept(case: dict) -> dict:
+    """Per configuration: faster than today's and the same answer, on every level."""
+    kept = {}
+    for name in CONFIGS:
+        runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
+        if not runs or name == "today":
+            continue
+        today = [lv["configs"]["today"] for lv in case["levels"] if name in lv["configs"]]
+        faster = all(r["converged"] and r["cost_in_elastic_solves"] < t["cost_in_elastic_solves"]
+                     for r, t in zip(runs, today))
+        same = all(r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER
+                   for r in runs)
+        kept[name] = {"faster": faster, "same_answer": same, "kept": faster and same}
+    return kept
+
+
+def study(cases=None) -> dict:
+    """Every case of :data:`CASES` (or the listed labels); writes strategies.json after each."""
+    q = quick()
+    out = {"configs": CONFIGS, "default": DEFAULT, "today": TODAY, "same_answer": SAME_ANSWER,
+           "sequencing_levels": SEQUENCING_LEVELS, "cases": {}}
+    for label, (scene, extra, configs, levels) in CASES.items():
+        if cases is not None and label not in cases:
+            continue
+        case = {"scene": scene, "overrides": extra, "levels": []}
+        for cells in levels[1] if q else levels[0]:
+            names = configs if cells <= (ALL_CONFIGS_UP_TO if not q else 10 ** 9) else \
+                [n for n in configs if n in ("today", DEFAULT)]
+            case["levels"].append(_level(scene, extra, cells, names))
+        for name in configs:
+            finest = [(lv["cells"], lv["configs"][name]["finest_iterations"]) for lv in case["levels"]
+                      if name in lv["configs"] and lv["configs"][name]["converged"]]
+            case.setdefault("iteration_exponent", {})[name] = fit_exponent(*zip(*finest)) if len(finest) >= 2 \
+                else None
+        case["kept"] = _kept(case)
+        out["cases"][label] = case
+        write_json("strategies", out)
+    return out
+
+
+def median_cost(case: dict, name: str) -> float:
+    return median([lv["configs"][name]["cost_in_elastic_solves"] for lv in case["levels"] if name in lv["configs"]])
