@@ -10,6 +10,10 @@ export PYVISTA_OFF_SCREEN := true
 export VTK_DEFAULT_OPENGL_WINDOW := vtkOSOpenGLRenderWindow
 # one BLAS/OpenMP thread per MPI rank; the machine has 2 cores
 export OMP_NUM_THREADS := 1
+# the project's packages (model, meshes, bench) from this tree, before the editable
+# install's mapping (which may point at another checkout); the book's pages import rh
+# from book/ (their working folder)
+export PYTHONPATH := $(CURDIR)$(if $(PYTHONPATH),:$(PYTHONPATH))
 
 .PHONY: setup setup-report test report clean
 
@@ -24,13 +28,13 @@ test: setup
 
 # The book (book/, jupyter-book 1.x) into book/_build/html, then tools/check_book.py on it.
 #   make report           full meshes (the scene files' sizes)
-#   make report QUICK=1   coarse meshes (SANDPILE_QUICK=1, read by book/report_helpers.py)
+#   make report QUICK=1   coarse meshes (SANDPILE_QUICK=1, read by book/rh/mode.py)
 # Chapter 8's benchmark stages run first (python -m bench.book: QUICK-sized, only those
 # whose results of this code version are missing; a full build uses `make bench`'s full
 # results of this code version where present).
 # FE runs are cached in results/cache/ by scene content + code version (model/runs/cache.py);
 # executed pages in book/_build/.jupyter_cache by their code cells. That second cache does
-# not see the model code, book/report_helpers.py or the QUICK switch, so when any of them
+# not see the model code, the book's helpers (book/rh/) or the QUICK switch, so when any of them
 # changed since the last build (book/_build/.exec-stamp) it is cleared and every page is
 # re-executed. The build time (this recipe, set-up excluded) is printed at the end and
 # appended to results/book-builds.jsonl, which the reproducibility page shows on the
@@ -48,19 +52,19 @@ report: setup-report
 	mkdir -p $(BOOK_OUT)/mathjax-static/mathjax; \
 	if [ ! -f $(BOOK_OUT)/mathjax-static/mathjax/MathJax.js ]; then \
 	  (cd $(MATHJAX) && cp -rL --parents $(MATHJAX_SET) $(CURDIR)/$(BOOK_OUT)/mathjax-static/mathjax/); fi; \
-	stamp=$$( { echo "mode=$(REPORT_MODE)"; find model meshes bench book/report_helpers.py \
+	stamp=$$( { echo "mode=$(REPORT_MODE)"; find model meshes bench book/rh \
 	  \( -name '*.py' -o -name '*.toml' \) -not -path '*/__pycache__/*' | sort | xargs sha256sum; } \
 	  | sha256sum | cut -c1-16); \
 	all=; if [ "$$(cat $(BOOK_OUT)/.exec-stamp 2>/dev/null)" != "$$stamp" ]; then \
-	  echo "report: model code, book/report_helpers.py or QUICK changed since the last build: re-executing every page"; \
+	  echo "report: model code, book/rh or QUICK changed since the last build: re-executing every page"; \
 	  rm -rf $(BOOK_OUT)/.jupyter_cache; all=--all; fi; \
-	$(PY) book/report_helpers.py write-record; \
+	(cd book && $(CURDIR)/$(PY) -m rh write-record); \
 	$(PY) -m bench.book; \
 	echo "report: building the book ($(REPORT_MODE))"; \
 	.venv/bin/jupyter-book build -W --keep-going $$all book; \
 	echo "$$stamp" > $(BOOK_OUT)/.exec-stamp; \
 	$(PY) tools/check_book.py $(BOOK_OUT)/html; \
-	$(PY) book/report_helpers.py record-build $$(( $$(date +%s) - start )) $(REPORT_MODE) $$stamp
+	secs=$$(( $$(date +%s) - start )); (cd book && $(CURDIR)/$(PY) -m rh record-build $$secs $(REPORT_MODE) $$stamp)
 
 clean:
 	rm -rf results book/_build meshes/cache .pytest_cache

@@ -8,8 +8,8 @@ exclude_patterns: [_build, "**.ipynb_checkpoints", README.md, "*.py"]
 execute:
   # Pages are MyST-markdown notebooks executed at build time; `cache` re-executes a page
   # only when its code cells change. `make report` clears this cache when the model code,
-  # book/report_helpers.py or the QUICK switch changed (the FE runs themselves are cached
-  # separately, by scene content and code version: model/cache.py).
+  # book/rh/ or the QUICK switch changed (the FE runs themselves are cached
+  # separately, by scene content and code version: model/runs/cache.py).
   execute_notebooks: cache
   timeout: 3600
   allow_errors: false

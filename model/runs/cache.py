@@ -11,7 +11,7 @@ exactly when its folder exists, since ``run_scene`` renames it into place.
 Where the run cache is (:func:`run_cache_dir`): ``$SANDPILE_RUN_CACHE`` when set, else
 ``$SANDPILE_CACHE_DIR/runs``, else ``$XDG_CACHE_HOME/sandpile/runs`` (``~/.cache`` when
 XDG_CACHE_HOME is unset); never inside the installed package. The book sets
-``SANDPILE_RUN_CACHE=<repo>/results/cache`` (``book/report_helpers.py``, the Makefile).
+``SANDPILE_RUN_CACHE=<repo>/results/cache`` (``book/rh/__init__.py``, the Makefile).
 """
 from __future__ import annotations
 

@@ -1,0 +1,89 @@
+"""The book's helpers (``import rh`` in every page, before anything that imports dolfinx).
+
+The pages call the model (``model.runs.cache.cached_run``, ``model.runs.verification``,
+``model.analysis.wedge_theory``, ``model.analysis.wedge_analysis``, ...) and never
+re-implement it; this package holds what several pages share and what is not physics, one
+module per job:
+
+* :mod:`rh.mode`: the QUICK switch (``SANDPILE_QUICK``; coarse meshes for ``make report QUICK=1``);
+* :mod:`rh.runs`: the registry of every FE run the book uses (``BOOK_RUNS``) and ``run``,
+  which refuses a run that is not registered; summaries and caption lines of run folders;
+* the chapters' run blocks: :mod:`rh.apex` (chapter 5), :mod:`rh.root_selection` (6),
+  :mod:`rh.flow_rule` (7), :mod:`rh.experiments` (8);
+* :mod:`rh.display` (Markdown tables, numbers as text, glued figures) and
+  :mod:`rh.findings` (the Findings table and ``verdict``);
+* :mod:`rh.renders` (pyvista off-screen renders on the mesh), :mod:`rh.plots` (matplotlib),
+  :mod:`rh.pile` (a gravity pile's numbers and findings), :mod:`rh.tangent` (chapter 2's
+  finite-difference tangent check);
+* :mod:`rh.record`: the build record of ``make report`` (``python -m rh record-build``).
+
+Every public name is re-exported here, so a page writes ``rh.<name>``.
+
+Sign conventions. The model computes in the FE frame (x horizontal, axis at x = 0, y up,
+base y = 0), **tension positive**. Every stress this package draws is converted to the
+paper's convention by :func:`model.analysis.wedge_theory.fe_to_paper`: r = |x| outward,
+z = H - y down from the apex, **compression positive**, divided by rho g H (so
+dimensionless). Lengths are in units of the pile height H.
+
+The pages find ``model`` through ``PYTHONPATH`` (the Makefile exports the repository);
+this package edits no ``sys.path``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+
+from .paths import BOOK_DIR, REPO
+
+# the book's caches live in the repository, where `make clean` and the reproducibility
+# page expect them (the model's defaults are the user cache, model/core/paths.py); set
+# before the model is imported
+os.environ.setdefault("SANDPILE_RUN_CACHE", str(REPO / "results" / "cache"))
+os.environ.setdefault("SANDPILE_STATE_DIR", str(REPO / "results" / "states"))
+os.environ.setdefault("SANDPILE_MESH_CACHE", str(REPO / "meshes" / "cache"))
+
+# pooch (under pyvista) imports tqdm.auto, which in a kernel without ipywidgets warns that
+# its notebook widget is missing; the book draws no progress bars
+warnings.filterwarnings("ignore", message="IProgress not found")
+
+# VTK must be loaded before dolfinx: with dolfinx's C++ libraries loaded first, VTK's
+# scalar bars abort the kernel (std::bad_alloc in std::regex inside vtk::is_printf_format;
+# the VTK wheel and Debian's libraries instantiate the same std::regex templates with
+# different C++ ABIs). Import this package before anything that imports dolfinx.
+if "dolfinx" in sys.modules and "vtkmodules.vtkRenderingAnnotation" not in sys.modules:
+    raise ImportError("import rh before dolfinx (model.runs.run, model.runs.verification, ...): "
+                      "VTK's annotation library must be loaded first")
+import vtk  # noqa: E402,F401  (all VTK modules, before dolfinx)
+
+from .mode import (  # noqa: E402,F401
+    QUICK_ENV, QUICK_MESH, quick, HARD, QUICK_HARD, HARD_CHAPTER, mode_text, mode_note)
+from .runs import (  # noqa: E402,F401
+    SWEEP_SLOPES, sweep, REFINED, BOOK_RUNS, overrides, run, command, summary, params_text)
+from .apex import (  # noqa: E402,F401
+    APEX_LEVELS, apex_levels)
+from .flow_rule import (  # noqa: E402,F401
+    FLOW_PSI, FLOW_DILATANCY_PATH, FLOW_REDUCTION_COHESIONS, FLOW_SECOND_PATH_MESHES, flow_meshes,
+    flow_rule_runs, FLOW_EXISTENCE, flow_existence_settings, level_overrides)
+from .experiments import (  # noqa: E402,F401
+    EXPERIMENTS, experiment_settings)
+from .display import (  # noqa: E402,F401
+    glue_figure, md_table, pct, deg)
+from .findings import (  # noqa: E402,F401
+    HOLDS_TEXT, Finding, verdict, findings_table)
+from .renders import (  # noqa: E402,F401
+    pile_grid, apex_zoom, FIELDS, PLASTIC_COLORS, render_fields, slip_line_segments, SLIP_COLORS,
+    render_plastic_zone)
+from .plots import (  # noqa: E402,F401
+    step_history, plot_newton, observed_order, plot_base_pressure, plot_profiles,
+    plot_wedge_schematic)
+from .pile import (  # noqa: E402,F401
+    base_profile, DIP_SHARE, base_summary, wedge_depth_table, NEAR_APEX_WINDOW, THIN_SHARE,
+    MIN_THIN_OPENING_DEG, EQUILIBRIUM_TOL, window_text, pile_findings)
+from .tangent import (  # noqa: E402,F401
+    fd_tangent_errors)
+from .record import (  # noqa: E402,F401
+    BUILD_LOG, BUILD_RECORD, machine, previous_builds, write_build_record, page_times, record_build)
+from .root_selection import (  # noqa: E402,F401
+    POUR_MESH_FULL, POUR_MESH_QUICK, POUR_MESH, POUR, POUR_POISSON_TEST, POUR_CHAPTER,
+    POUR_PLAIN_MESH, pour_settings, pour, elastic_runs, elements_across_layer)

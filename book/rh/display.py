@@ -1,0 +1,37 @@
+"""Small display helpers of the pages: Markdown tables, percentages and angles as text,
+and figures handed to a MyST ``{glue:figure}`` directive."""
+from __future__ import annotations
+
+import math
+
+
+def glue_figure(name: str, fig) -> None:
+    """Glue a matplotlib figure or an IPython Image for a ``{glue:figure}`` directive."""
+    from myst_nb import glue
+    glue(name, fig, display=False)
+    if hasattr(fig, "savefig"):
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+
+
+def md_table(headers, rows):
+    """A Markdown table (rendered by the book as MyST) from a header list and row lists."""
+    from IPython.display import Markdown
+
+    def cell(v):
+        if isinstance(v, float):
+            return "–" if not math.isfinite(v) else f"{v:.4g}"
+        return "–" if v is None else str(v).replace("|", "\\|")
+    lines = ["| " + " | ".join(cell(h) for h in headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
+    return Markdown("\n".join(lines))
+
+
+def pct(v, digits=2):
+    """A relative error as a percentage ('–' for None or NaN)."""
+    return "–" if v is None or not math.isfinite(v) else f"{100 * v:.{digits}f} %"
+
+
+def deg(v):
+    """An angle in degrees ('–' for None or NaN)."""
+    return "–" if v is None or not math.isfinite(v) else f"{v:.2f}°"

@@ -1,0 +1,102 @@
+"""The runs and helpers of the chapter "What selects the root" (book/06-root-selection.md):
+piles poured in layers (``model.runs.studies.pour_run``), the filler-stiffness study and
+the elastic states that explain the root; the runs are registered in BOOK_RUNS."""
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+
+from .mode import quick
+from .renders import pile_grid
+from .runs import BOOK_RUNS, run, summary
+
+
+#: the pour meshes, full build: apex 0.0025 H (half the scenes'; the layers of N = 40 are
+#: then more than 3 elements thick at 0.03 H), the scene's surface size 0.015 H, far field
+#: 0.06 H; QUICK build: its own coarse meshes with the far field 0.06 H
+POUR_MESH_FULL = ("mesh.size=0.06", "mesh.apex_size=0.0025")
+POUR_MESH_QUICK = ("mesh.size=0.06",)
+POUR_MESH = POUR_MESH_QUICK if quick() else POUR_MESH_FULL
+#: the pour study of each build mode: slopes, numbers of layers, the filler study (layers,
+#: stiffnesses; 1e-4 is the default and a run of the main study), the Poisson test
+POUR = {
+    "full": {"slopes": (20.0, 25.0, 30.0), "layers": (1, 5, 10, 20, 40), "filler_layers": 10,
+             "fillers": (1e-3, 1e-4, 1e-5, 1e-6), "explain_layers": 10},
+    "quick": {"slopes": (20.0, 30.0), "layers": (1, 5, 10), "filler_layers": 5,
+              "fillers": (1e-3, 1e-4, 1e-5), "explain_layers": 5},
+}
+#: the Poisson's ratio of the prediction test (the bonded-layer K = nu / (1 - nu) inside
+#: the elastic range (K_a, K_p) at 20 degrees)
+POUR_POISSON_TEST = 0.45
+POUR_CHAPTER = "06"
+#: overrides of the pour on the plain (non-conforming) mesh
+POUR_PLAIN_MESH = ("construction.conforming_mesh=false", "solver.max_step_cuts=1")
+
+
+def pour_settings() -> dict:
+    """The pour study of this build (QUICK or full)."""
+    return dict(POUR["quick" if quick() else "full"])
+
+
+def _pour_runs(settings) -> list:
+    """(scene, overrides) of every run of the chapter, for ``settings``."""
+    from model.runs import studies
+
+    runs = [studies.pour_run(slope, n, *POUR_MESH) for slope in settings["slopes"] for n in settings["layers"]]
+    runs += [studies.pour_run(20.0, settings["filler_layers"], *POUR_MESH, f"construction.filler_stiffness={f:g}")
+             for f in settings["fillers"] if f != 1e-4]
+    n = settings["explain_layers"]
+    elastic_pour = ('effects=["gravity", "construction"]', "construction.mode=layers",
+                    f"construction.layers={n}", "construction.steps_per_layer=1")
+    runs += [("below-repose", (*POUR_MESH, 'effects=["gravity"]')),
+             ("below-repose", (*POUR_MESH, *elastic_pour)),
+             ("below-repose", (*POUR_MESH, *elastic_pour, f"material.nu={POUR_POISSON_TEST:g}")),
+             studies.pour_run(20.0, n, *POUR_MESH, f"material.nu={POUR_POISSON_TEST:g}")]
+    # the cause of the former failures: the same pour at repose on the plain mesh (layers of
+    # whole cells by centroid, staircase surfaces), one step cut so that it stops quickly
+    runs.append(studies.pour_run(30.0, 5, *POUR_MESH, *POUR_PLAIN_MESH))
+    unique = []
+    for run_ in runs:
+        if run_ not in unique:
+            unique.append(run_)
+    return unique
+
+
+BOOK_RUNS.extend((POUR_CHAPTER, scene, extra) for scene, extra in _pour_runs(pour_settings()))
+
+
+def pour(slope_deg: float, layers: int, *extra: str) -> pathlib.Path:
+    """Folder of the pile poured at ``slope_deg`` in ``layers`` layers (registered run)."""
+    from model.runs import studies
+
+    scene, overrides_ = studies.pour_run(slope_deg, layers, *POUR_MESH, *extra)
+    return run(scene, *overrides_)
+
+
+def elastic_runs(nu=None) -> dict:
+    """Folders of the elastic switch-on and the elastic pour (Poisson's ratio of the
+    scene, or ``nu`` for the pour) of the explanation."""
+    n = pour_settings()["explain_layers"]
+    elastic_pour = ('effects=["gravity", "construction"]', "construction.mode=layers",
+                    f"construction.layers={n}", "construction.steps_per_layer=1")
+    extra = () if nu is None else (f"material.nu={nu:g}",)
+    return {"switch-on": run("below-repose", *POUR_MESH, 'effects=["gravity"]'),
+            "poured": run("below-repose", *POUR_MESH, *elastic_pour, *extra)}
+
+
+def elements_across_layer(folder, layers: int, depth=0.03) -> float:
+    """Layer thickness normal to the flank, (H / N) cos(theta), over the median size
+    sqrt(2 area) of the cells whose centroid lies in the depth band [0.5, 1.5] x depth
+    below the apex (z / H): how many elements a layer is thick in the near-apex window."""
+    grid = pile_grid(folder)
+    theta = summary(folder)["parameters"]["geometry"]["slope_deg"]
+    conn = grid.cell_connectivity.reshape(-1, 3)
+    pts = grid.points[conn][..., :2]
+    centre = pts.mean(axis=1)
+    z = 1.0 - centre[:, 1]
+    area = 0.5 * np.abs(np.cross(pts[:, 1] - pts[:, 0], pts[:, 2] - pts[:, 0]))
+    band = (z > 0.5 * depth) & (z < 1.5 * depth)
+    size = float(np.median(np.sqrt(2.0 * area[band])))
+    return math.cos(math.radians(theta)) / layers / size
