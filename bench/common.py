@@ -32,10 +32,11 @@ PETSc.Log.begin()  # event log for the LU split (cheap; must start before any so
 
 import numpy as np  # noqa: E402
 
+from model.core.io import write_json as write_json_file  # noqa: E402
+from model.core.provenance import code_version, source_digest  # noqa: E402
+
 BENCH_DIR = pathlib.Path(__file__).resolve().parent
 REPO = BENCH_DIR.parent
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
 RESULTS_DIR = BENCH_DIR / "results"
 QUICK_ENV = ("BENCH_QUICK", "SANDPILE_QUICK")
@@ -86,24 +87,6 @@ def fit_exponent(n, t) -> dict:
     return {"exponent": float(b), "prefactor": float(math.exp(a)), "r2": r2, "points": int(ok.sum())}
 
 
-def json_ready(obj):
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.ndarray):
-        return json_ready(obj.tolist())
-    if isinstance(obj, pathlib.Path):
-        return str(obj)
-    return obj
-
-
 def machine_info() -> dict:
     info = {"cores": os.cpu_count(), "python": sys.version.split()[0]}
     try:
@@ -121,15 +104,13 @@ def machine_info() -> dict:
 
 
 def bench_code_version() -> str:
-    """The version a benchmark result belongs to: the model's ``code_version`` and a hash
-    of the benchmark sources (bench/*.py). A result of another version is stale."""
+    """The version a benchmark result belongs to: the model's ``code_version`` and the
+    code of the benchmark sources (``source_digest`` of bench/: syntax trees without
+    docstrings). A result of another version is stale."""
     import hashlib
 
-    from model.runs.cache import code_version
     digest = hashlib.sha256(code_version().encode())
-    for path in sorted(BENCH_DIR.glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
+    digest.update(source_digest(REPO, ("bench",)).encode())
     return digest.hexdigest()[:16]
 
 
@@ -138,10 +119,7 @@ def write_json(name: str, data: dict, quick_mode: bool | None = None) -> pathlib
     path = results_dir(q) / f"{name}.json"
     data = {"benchmark": name, "quick": q, "written": time.strftime("%Y-%m-%d %H:%M:%S %z"),
             "code_version": bench_code_version(), "machine": machine_info(), **data}
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(json_ready(data), indent=1, allow_nan=False))
-    os.replace(tmp, path)
-    return path
+    return write_json_file(path, data, indent=1)
 
 
 def read_json(name: str, quick_mode: bool | None = None, current: bool = False) -> dict | None:

@@ -80,8 +80,10 @@ import math
 import numbers
 import os
 import pathlib
-import uuid
 from dataclasses import dataclass
+
+from model.core.io import atomic_path
+from model.core.paths import mesh_cache_dir, user_cache_dir
 
 __all__ = [
     "MESH_FORMAT_VERSION",
@@ -122,30 +124,11 @@ MIN_SIZE = 1e-3
 #: Smallest accepted ``apex_size`` / ``surface_size`` (relative to the height).
 MIN_REFINED_SIZE = 1e-6
 
-#: root of every cache of the project (meshes, runs, stored states); see :func:`user_cache_dir`
-CACHE_ROOT_ENV = "SANDPILE_CACHE_DIR"
-#: the mesh cache alone
-MESH_CACHE_ENV = "SANDPILE_MESH_CACHE"
-
-
-def user_cache_dir(kind: str, env: str | None = None) -> pathlib.Path:
-    """The folder of one cache (``kind`` = meshes, runs, states), never inside the
-    installed package: ``$<env>`` when set; else ``$SANDPILE_CACHE_DIR/<kind>``; else
-    ``$XDG_CACHE_HOME/sandpile/<kind>`` (``XDG_CACHE_HOME`` defaults to ``~/.cache``).
-    This is the project's one cache-location rule; it lives in the lowest layer so that
-    the mesh generator uses it without importing ``model``."""
-    if env and os.environ.get(env):
-        return pathlib.Path(os.environ[env])
-    if os.environ.get(CACHE_ROOT_ENV):
-        return pathlib.Path(os.environ[CACHE_ROOT_ENV]) / kind
-    xdg = os.environ.get("XDG_CACHE_HOME") or str(pathlib.Path.home() / ".cache")
-    return pathlib.Path(xdg) / "sandpile" / kind
-
-
 def default_cache_dir() -> pathlib.Path:
-    """Cache folder for generated ``.msh`` files: ``$SANDPILE_MESH_CACHE``, else
-    :func:`user_cache_dir` ("meshes"); read at every call (the environment may change)."""
-    return user_cache_dir("meshes", MESH_CACHE_ENV)
+    """Cache folder for generated ``.msh`` files: ``$SANDPILE_MESH_CACHE``, else the
+    project's one cache rule (:func:`model.core.paths.user_cache_dir`, "meshes"); read at
+    every call (the environment may change)."""
+    return mesh_cache_dir()
 
 # Triangles per unit area for a mesh of equilateral triangles of edge h: 1/(sqrt(3)/4 h^2).
 _TRI_PER_H2 = 4.0 / math.sqrt(3.0)
@@ -655,8 +638,8 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
 
     ``spec`` has ``validate()`` and ``file_name()``; ``build(spec)`` makes the geometry and
     mesh in the current gmsh model. An existing ``cache_dir/spec.file_name()`` is
-    returned as is; otherwise the mesh is built in a temporary gmsh model, written under
-    a temporary name and moved into place with :func:`os.replace`. gmsh is initialised
+    returned as is; otherwise the mesh is built in a temporary gmsh model and written
+    atomically (:func:`model.core.io.atomic_path`). gmsh is initialised
     and finalised here unless the caller already did, whose current model is restored."""
     spec.validate()
     cache_dir = pathlib.Path(default_cache_dir() if cache_dir is None else cache_dir)
@@ -669,7 +652,6 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
     owned = not gmsh_is_initialized()
     if owned:
         gmsh.initialize(readConfigFiles=False)
-    tmp = cache_dir / f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.msh"
     try:
         with _temporary_options({"General.Terminal": 0}):
             previous = None if owned else gmsh.model.getCurrent()
@@ -678,16 +660,13 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
                 build(spec)
                 with _temporary_options(
                     {"Mesh.MshFileVersion": 4.1, "Mesh.Binary": 0, "Mesh.SaveAll": 0}
-                ):
+                ), atomic_path(path) as tmp:   # the temporary name ends in .msh (gmsh's format)
                     gmsh.write(str(tmp))
-                os.replace(tmp, path)
             finally:
                 gmsh.model.remove()
                 if previous is not None:
                     gmsh.model.setCurrent(previous)
     finally:
-        if tmp.exists():
-            tmp.unlink()
         if owned:
             gmsh.finalize()
     return path

@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _version() -> str:
-    from model.runs.cache import package_version
+    from model.core.provenance import package_version
     return f"sandpile {package_version()}"
 
 

@@ -5,13 +5,10 @@ flank elsewhere), z down from the apex, rho g = 1, compression positive, triples
 [s_rr, s_rz, s_zz].
 """
 
-import os
-import sys
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
 from model.analysis import osl  # noqa: E402
 from model.analysis.wedge_theory import mohr_coulomb_ratio, principal_stresses, wedge_k  # noqa: E402

@@ -202,7 +202,7 @@ def test_summary_units_and_every_null_explained(below):
 
 
 def test_summary_provenance(run_scene_coarse):
-    from model.runs.cache import code_version
+    from model.core.provenance import code_version
 
     s = run_scene_coarse("below-repose").summary
     code = s["provenance"]["code"]
@@ -272,9 +272,9 @@ def test_progress_bar_leaves_the_log_lines_intact_on_a_terminal(tmp_path):
 
 
 def test_user_cache_dir_rules(monkeypatch, tmp_path):
-    from meshes.pile import default_cache_dir, user_cache_dir
-    from model.runs.cache import run_cache_dir
-    from model.runs.states import default_state_dir
+    from meshes.pile import default_cache_dir
+    from model.core.paths import run_cache_dir, user_cache_dir
+    from model.core.paths import state_dir as default_state_dir
 
     for var in ("SANDPILE_CACHE_DIR", "SANDPILE_MESH_CACHE", "SANDPILE_RUN_CACHE", "SANDPILE_STATE_DIR"):
         monkeypatch.delenv(var, raising=False)
@@ -289,7 +289,7 @@ def test_user_cache_dir_rules(monkeypatch, tmp_path):
 
 
 def test_default_out_dir_names_the_overrides(tmp_path, monkeypatch):
-    from model.runs.run import default_out_dir
+    from model.runs.outputs import default_out_dir
 
     monkeypatch.chdir(tmp_path)
     scene = {"name": "at-repose"}

@@ -8,13 +8,11 @@ the paper frame (r outward, z down, compression positive), converted to the FE f
 """
 import math
 import os
-import sys
 
 import numpy as np
 import pytest
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-sys.path.insert(0, ROOT)
 
 from model.analysis import wedge_analysis as wa  # noqa: E402
 from model.analysis.wedge_theory import paper_to_fe, wedge_k, wedge_stress  # noqa: E402

@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-sys.path.insert(0, ROOT)
 
 from model.analysis import wedge_analysis as wa  # noqa: E402
 from model.analysis.wedge_theory import paper_to_fe, wedge_k, wedge_stress, yield_tilt_deg  # noqa: E402

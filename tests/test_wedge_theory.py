@@ -5,13 +5,10 @@ stress triples [s_rr, s_rz, s_zz].  FE frame: x, y up, tension positive,
 [sxx, syy, szz, sxy].
 """
 
-import os
-import sys
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
 from model.analysis.wedge_theory import (  # noqa: E402
     SLOPE_TOLERANCE_DEG,

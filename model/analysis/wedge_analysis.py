@@ -57,15 +57,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import pathlib
 import sys
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from model.analysis import wedge_theory as wt
+from model.core.io import json_ready, write_json
 
 __all__ = [
     "PileRun",
@@ -234,23 +233,6 @@ def _wquantiles(values, w, qs):
     v, cw = values[order], np.cumsum(np.asarray(w, dtype=float)[order])
     cw /= cw[-1]
     return [float(v[min(np.searchsorted(cw, q), v.size - 1)]) for q in qs]
-
-
-def json_ready(obj):
-    """Plain JSON types; NaN/inf become None; numpy scalars/arrays become Python."""
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_ready(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
 
 
 # --------------------------------------------------------------------------
@@ -983,10 +965,7 @@ def _write_into_summary(run_dir: pathlib.Path, wedge: dict) -> None:
     path = run_dir / "summary.json"
     summary = json.loads(path.read_text())
     summary["wedge"] = wedge
-    fd, tmp = tempfile.mkstemp(dir=run_dir, prefix=".summary.", suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(summary, fh, indent=2, allow_nan=False)
-    os.replace(tmp, path)
+    write_json(path, summary, indent=2)
 
 
 def main(argv=None) -> int:

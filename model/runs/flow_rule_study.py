@@ -50,7 +50,10 @@ import time
 import numpy as np
 
 from model.analysis import wedge_analysis as wa
-from model.runs.cache import cached_run, code_version, run_cache_dir
+from model.core.io import atomic_path
+from model.core.paths import run_cache_dir
+from model.core.provenance import code_version
+from model.runs.cache import cached_run
 from model.scenes.schema import load_scene
 
 #: the axis region of ``pointwise_difference``: S / S0 below this, depth window (z / H)
@@ -231,7 +234,7 @@ def displacement_growth(cohesions, displacements) -> float | None:
 
 
 # ------------------------------------------------------------------ a path from below
-#: sub-folder of the run cache (``model.runs.cache.run_cache_dir``) holding cohesion-reduction paths
+#: sub-folder of the run cache (``model.core.paths.run_cache_dir``) holding cohesion-reduction paths
 PATH_CACHE_NAME = "cohesion-reduction"
 
 
@@ -247,7 +250,7 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     (largest |u| / H at the nodes, FE frame; None where not converged), "plastic_fraction",
     "reason"}], "cells", "last_converged_cohesion", "time_s", "stress_qp" (the npz of the
     last converged state, as in a run folder: FE frame, tension positive, mirrored)};
-    cached (JSON, in ``cache_dir``, default ``model.runs.cache.run_cache_dir() /
+    cached (JSON, in ``cache_dir``, default ``model.core.paths.run_cache_dir() /
     PATH_CACHE_NAME``) by the resolved scene, the cohesions and the code version."""
     cohesions = [float(c) for c in cohesions]
     if len(cohesions) < 2 or any(not (c >= 0 and math.isfinite(c)) for c in cohesions) \
@@ -260,16 +263,13 @@ def cohesion_reduction(scene_name: str, overrides=(), cohesions=(0.04, 0.02, 0.0
     if cache.exists():
         return json.loads(cache.read_text())
     result, data = _cohesion_reduction(scene, cohesions, log)
-    cache.parent.mkdir(parents=True, exist_ok=True)
     if data is not None:   # the last converged state, as a run's stress_qp.npz
         states = cache.with_suffix(".npz")
-        with open(states.with_suffix(".tmp"), "wb") as fh:
-            np.savez(fh, **data)
-        states.with_suffix(".tmp").replace(states)
+        with atomic_path(states) as tmp:
+            np.savez(tmp, **data)
         result["stress_qp"] = str(states)
-    tmp = cache.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result, indent=1))
-    tmp.replace(cache)
+    with atomic_path(cache) as tmp:   # (NaN kept as JSON NaN: the readers expect floats)
+        tmp.write_text(json.dumps(result, indent=1))
     return result
 
 

@@ -32,11 +32,11 @@ import time
 import ufl
 from mpi4py import MPI
 
-from model.fem import compat as fc
 from model import limit_load
+from model.fem.solver import SolveFailed
+from model.runs.outputs import default_out_dir, say_to, solve_summary, write_run_folder
 from model.runs.pile_problem import material_from_scene, newton_from_scene
 from model.scenes.schema import SceneError
-from model.fem.solver import SolveFailed
 
 
 def mesh_path(scene: dict) -> pathlib.Path:
@@ -76,8 +76,6 @@ def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
 
 def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overrides=()) -> dict:
     """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
-    from model.runs.run import UNITS, _say_to, default_out_dir, provenance, write_run_folder
-
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
     check_general(scene, comm)
@@ -88,7 +86,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     unit_weight = loading["unit_weight"] if "gravity" in effects else 0.0
     live = collapse_load if (mode == "ramp-to-collapse" and collapse_load != "gravity" and unit_weight) else None
     lines = []
-    say = _say_to(lines, log, comm)
+    say = say_to(lines, log, comm)
     settings = newton_from_scene(scene)
     if mode == "ramp-to-collapse":
         settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
@@ -122,31 +120,12 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     summary = None
     plastic_mean = float(solver._global_mean(solver.plastic_n))   # collective: every rank
     if comm.rank == 0:
-        summary = {
-            "scene": scene["name"],
-            "provenance": provenance(scene, overrides),
-            "units": UNITS,
-            "parameters": {k: v for k, v in scene.items() if k != "source"},
-            "scene_file": scene.get("source"),
+        summary = solve_summary(scene, overrides, solver, sizes, effects, converged, failure, collapse)
+        summary.update({
             "mesh_file": str(mesh_path(scene)),
-            "effects": list(effects),
             "mode": mode,
-            "converged": converged,
-            "load_factor_reached": float(solver.reached_load_factor),
             "probe_factor_reached": float(solver.reached_probe_factor),
-            "first_yield_load_factor": solver.first_yield_load_factor,
-            "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
-            "collapse": collapse,
-            "failure": None if failure is None else {
-                "message": str(failure), "load_factor_reached": failure.load_factor_reached,
-                "residual_stalled_at": failure.residual_stalled_at},
-            "steps": [vars(s) for s in solver.steps],
-            "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
-            "timing_s": solver.timings.as_dict(),
-            "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms},
-            "mesh": sizes,
             "plastic_point_fraction": plastic_mean,
             "plastic_fraction": plastic_mean,
-            "versions": fc.versions(),
-        }
+        })
     return write_run_folder(out_dir, comm, summary, lines, t_start, solver if scene["outputs"]["fields"] else None)

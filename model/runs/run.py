@@ -24,16 +24,10 @@ whose solve fails still writes its last converged state, with ``converged: false
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
-import os
 import pathlib
-import re
-import shutil
 import sys
 import time
-import uuid
 
 import numpy as np
 import ufl
@@ -41,71 +35,21 @@ from mpi4py import MPI
 
 from meshes.pile import SEGMENT_TAG0, pile_msh_path
 
+from model import limit_load
 from model.fem import compat as fc
+from model.fem.solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 from model.runs import states
+from model.runs.field_series import FieldSeries
+from model.runs.general_problem import run_general
+from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise, say_to, solve_summary,
+                                write_run_folder)
 from model.runs.pile_problem import problem_from_scene
 from model.scenes.schema import SceneError
-from model.runs.field_series import FieldSeries
-from model.fem.solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
 
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
 #: Newton iterations per probe increment (a held increment takes about 10)
 PROBE_ITERATIONS = 25
-
-
-#: longest override suffix of a default output folder name kept readable (else a hash)
-READABLE_SUFFIX = 60
-
-
-def default_out_dir(scene: dict, overrides=()) -> pathlib.Path:
-    """``results/<scene name>`` under the current working directory; with overrides,
-    ``results/<name>+<override>+<override>`` (characters other than letters, digits and
-    ``._=-`` become ``_``), or ``results/<name>+<sha256 of the overrides, 10 hex>`` when
-    that would exceed READABLE_SUFFIX characters. Never inside the installed package."""
-    name = scene["name"]
-    if overrides:
-        readable = "+".join(re.sub(r"[^A-Za-z0-9._=-]", "_", o.replace(" ", "")) for o in overrides)
-        if len(readable) > READABLE_SUFFIX:
-            readable = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:10]
-        name = f"{name}+{readable}"
-    return pathlib.Path.cwd() / "results" / name
-
-
-#: what the numbers of a summary are measured in, and their signs
-UNITS = {
-    "length": "geometry.height H is the length unit; coordinates, displacements and mesh sizes "
-              "in the same unit as geometry.height",
-    "stress": "the unit of material.E and material.cohesion (rho g H when E is given in rho g H, "
-              "as in the scene files); loading.unit_weight = rho g",
-    "force": "stress x length per unit thickness (plane strain)",
-    "angles": "degrees",
-    "sign_convention": "tension positive (stress_qp.npz, fields.xdmf sxx..sxy, steps); FE frame x "
-                       "horizontal (axis x = 0), y up (base y = 0); p is compression positive; "
-                       "apex_settlement is the apex's downward displacement (positive down); the wedge "
-                       "block uses the paper's frame (compression positive, r outward, z down from the apex)",
-    "load_factor": "the multiplier of gravity (and tractions): 1 = the full weight",
-}
-
-
-def _null_meanings(summary: dict) -> dict:
-    """Why each top-level entry of a summary is null (every null is explained)."""
-    why = {
-        "first_yield_load_factor": "computed only for c > 0 (the elastic jump to first yield); "
-                                   "with c = 0 the pile yields at the first load",
-        "collapse_load_factor": "not a ramp-to-collapse run (loading.mode = steps)",
-        "collapse": "not a ramp-to-collapse run (loading.mode = steps)",
-        "construction": "the pile was not poured in layers (construction.mode = switch-on or absent)",
-        "failure": "the solve converged",
-        "experiment": "no probe or basal-segment experiment in this scene",
-        "scene_file": "the scene was built in code, not read from a file",
-    }
-    meanings = {k: why.get(k, "not computed for this scene") for k, v in summary.items() if v is None}
-    if isinstance(summary.get("wedge"), dict) and "skipped" not in summary["wedge"]:
-        meanings["wedge.*"] = ("a null inside the wedge block is a quantity with no value in that bin or "
-                               "window: a sector or depth band with no quadrature point (plastic_fraction, "
-                               "pairwise), or no surface wedge detected there (opening angle, k, tilt, root)")
-    return meanings
 
 
 def _explain_wedge(wedge: dict) -> dict:
@@ -128,21 +72,6 @@ def _explain_wedge(wedge: dict) -> dict:
             row["resolved_reason"] = (f"a sector of this depth band holds fewer than {need} quadrature points "
                                       f"({row.get('n_points')} points in the band)")
     return wedge
-
-
-def _json_ready(obj):
-    """Refuse NaN/inf in outputs: they become None and are reported."""
-    if isinstance(obj, dict):
-        return {k: _json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_ready(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def mirror_half(data: dict) -> dict:
@@ -185,19 +114,6 @@ def _wedge_check(scene: dict, data: dict, converged: bool):
         return wedge_analysis.wedge_summary(run)
     except wedge_theory.SlopeTooSteepError as exc:
         return {"skipped": str(exc)}
-
-
-def _finite_or_raise(name, array):
-    if not np.all(np.isfinite(array)):
-        raise FloatingPointError(f"non-finite values in {name}; refusing to write them")
-
-
-def _say_to(lines, log, comm):
-    def say(line):
-        lines.append(line)
-        if log is not None and comm.rank == 0:
-            log(line)
-    return say
 
 
 def _experiment_load(problem, scene, domain, facet_tags):
@@ -321,28 +237,6 @@ def _pour_in_layers(solver, problem, construction, say):
     return {"mode": "layers", "layers": layers}
 
 
-#: the summary's names that could be read two ways
-FIELD_MEANINGS = {
-    "plastic_area_fraction": "area fraction of the pile at yield: sum(weight * plastic) / sum(weight) over the "
-                             "quadrature points (weight = quadrature weight * |J|)",
-    "plastic_point_fraction": "fraction of the quadrature points at yield (unweighted; the log's 'plastic qp')",
-    "plastic_fraction": "the same number as plastic_area_fraction (kept for existing readers)",
-    "parameters": "the resolved scene: every key, defaults filled in, overrides applied",
-    "load_displacement": "one record per converged step (the times of fields.xdmf): load_factor, or layer "
-                         "(a pile poured in layers, time = layer), or probe_factor (an experiment after gravity, "
-                         "time = 1 + probe_factor); apex_settlement = -u_y at the apex (0, H) of the finished "
-                         "pile, positive down; max_displacement = the largest |u| over the displacement nodes",
-    "steps": "every attempted load step: load factor aimed at, Newton iterations and residual norms "
-             "(including failed attempts and step cuts)",
-}
-
-
-def provenance(scene: dict, overrides=()) -> dict:
-    """What a run was: its scene file, the overrides, and the code that computed it."""
-    from model.runs.cache import provenance as code
-    return {"scene_file": scene.get("source"), "overrides": list(overrides), "code": code()}
-
-
 def _plastic_area_fraction(solver) -> float:
     """Area fraction at yield, sum(w plastic) / sum(w), over the owned points of every rank."""
     data = solver.quadrature_data()
@@ -367,9 +261,8 @@ class StepObserver:
         self.records, self.seen, self.layers_done = [], 0, 0
 
     def attach(self, solver, height: float, series=None) -> None:
-        from model.limit_load import point_displacement
         self.solver, self.series = solver, series
-        self.apex = point_displacement(solver, (0.0, height), 1)
+        self.apex = limit_load.point_displacement(solver, (0.0, height), 1)
 
     def log(self, line: str) -> None:
         if self.bar is not None:
@@ -466,7 +359,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     ``overrides`` (the ``--set`` texts the scene was loaded with) are recorded in the
     summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it)."""
     if "domain" in scene:
-        from model.runs.general_problem import run_general
         return run_general(scene, out_dir, log=log, comm=comm, overrides=overrides)
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
@@ -476,7 +368,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     use_state = experiment_declared or start_scene is not None
     lines = []
     layered = scene.get("construction", {}).get("mode") == "layers"
-    observer = StepObserver(_say_to(lines, log, comm), scene["construction"]["layers"] if layered else None,
+    observer = StepObserver(say_to(lines, log, comm), scene["construction"]["layers"] if layered else None,
                             progress_bar(progress and not experiment_declared, comm,
                                          scene["loading"].get("target", 1.0)))
     say = observer.log
@@ -523,7 +415,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             say(f"STOPPED: {exc}")
     elif scene["loading"].get("mode", "steps") == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
-        from model import limit_load
         solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
                                                          linear_solver=solver.settings.linear_solver)
         wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, pathlib.Path(msh), {}, {}, {},
@@ -561,40 +452,22 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     summary = None
     if comm.rank == 0:
         if data is not None:
-            _finite_or_raise("stress", data["stress"])
-        summary = {
-            "scene": scene["name"],
-            "provenance": provenance(scene, overrides),
-            "units": UNITS,
-            "parameters": {k: v for k, v in scene.items() if k != "source"},
-            "scene_file": scene.get("source"),
-            "effects": list(problem.effects),
-            "converged": converged,
-            "load_factor_reached": float(solver.reached_load_factor),
-            "first_yield_load_factor": solver.first_yield_load_factor,
-            "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
-            "collapse": collapse,
+            finite_or_raise("stress", data["stress"])
+        summary = solve_summary(scene, overrides, solver, sizes, problem.effects, converged, failure, collapse)
+        summary["timing_s"]["meshing"] = t_mesh
+        summary["work"].update({"return_map": problem.plastic, "half_domain": problem.mesh_spec.half})
+        summary.update({
             "construction": construction,
-            "failure": None if failure is None else {
-                "message": str(failure), "load_factor_reached": failure.load_factor_reached,
-                "residual_stalled_at": failure.residual_stalled_at},
             "gravity_state": gravity_state,
-            "steps": [vars(s) for s in solver.steps],
             "load_displacement": observer.records,
-            "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
-            "timing_s": {**solver.timings.as_dict(), "meshing": t_mesh},
-            "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms,
-                     "return_map": problem.plastic, "half_domain": problem.mesh_spec.half},
-            "mesh": sizes,
             "plastic_area_fraction": area_fraction,
             "plastic_point_fraction": point_fraction,
             "plastic_fraction": area_fraction,
             "equilibrium": equilibrium,
-            "versions": fc.versions(),
             "experiment": experiment,
             "wedge": (_explain_wedge(_wedge_check(scene, data, converged)) if want_wedge else
                       {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
-        }
+        })
         summary["fields"] = FIELD_MEANINGS
     arrays = None
     if comm.rank == 0 and outputs["stress_qp"]:
@@ -602,56 +475,3 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     return write_run_folder(out_dir, comm, summary, lines, t_start, series, arrays)
 
 
-def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_start: float,
-                     fields_of=None, arrays: dict | None = None) -> dict:
-    """Write a run's folder atomically: everything goes to a hidden temporary folder
-    beside ``out_dir`` (``fields.xdmf`` of the solver ``fields_of`` if given, on every
-    rank; ``arrays`` {file name: {name: array}} as .npz, ``summary.json`` and ``log.txt``
-    on rank 0), which is then renamed into place; on any error it is removed. ``fields_of``
-    is a :class:`FieldSeries` or a solver (its final state). Returns the summary (on every
-    rank), with ``files``, ``timing_s.run_total`` and ``null_means`` filled in."""
-    out_dir = pathlib.Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = comm.bcast(out_dir.parent / f".{out_dir.name}.tmp-{uuid.uuid4().hex[:8]}" if comm.rank == 0 else None)
-    if comm.rank == 0:
-        tmp.mkdir()
-    comm.barrier()
-    error = None
-    try:
-        if fields_of is not None:
-            if not isinstance(fields_of, FieldSeries):   # a solver: its final state only
-                series = FieldSeries(fields_of, False, fields_of.material.cohesion, fields_of.material.friction_deg)
-                series.snapshot(fields_of.reached_load_factor)
-                fields_of = series
-            fields_of.write(tmp / "fields.xdmf")
-        if comm.rank == 0:
-            summary["timing_s"]["run_total"] = time.perf_counter() - t_start
-            summary["null_means"] = _null_meanings(summary)
-            for name, content in (arrays or {}).items():
-                np.savez(tmp / name, **content)
-            summary["files"] = sorted([p.name for p in tmp.iterdir()] + ["log.txt", "summary.json"])
-            (tmp / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
-            (tmp / "log.txt").write_text("\n".join(lines) + "\n")
-            _replace_dir(tmp, out_dir)
-    except BaseException as exc:   # noqa: BLE001 -- re-raised below, on every rank
-        error = exc
-    # every rank learns of a failure on any rank (no rank left waiting), then raises
-    failed = comm.allreduce(error is not None, op=MPI.LOR)
-    if failed:
-        if comm.rank == 0:
-            shutil.rmtree(tmp, ignore_errors=True)
-        if error is not None:
-            raise error
-        raise RuntimeError("writing the run folder failed on another rank")
-    return comm.bcast(summary, root=0)
-
-
-def _replace_dir(tmp: pathlib.Path, out_dir: pathlib.Path) -> None:
-    """Move a finished temporary folder into place (the old one goes only after)."""
-    old = None
-    if out_dir.exists():
-        old = out_dir.parent / f".{out_dir.name}.old-{uuid.uuid4().hex[:8]}"
-        os.replace(out_dir, old)
-    os.replace(tmp, out_dir)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)

@@ -27,26 +27,16 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-import os
 import pathlib
-import uuid
 
 import numpy as np
 
+from model.core.io import atomic_path
+from model.core.paths import state_dir as default_state_dir
+from model.core.provenance import code_version
 from model.scenes.schema import SceneError, load_scene
 
 GRAVITY_EFFECTS = ("gravity", "plasticity", "construction")
-
-
-#: environment variable naming another folder for the stored states (tests, CI)
-STATE_DIR_ENV = "SANDPILE_STATE_DIR"
-
-
-def default_state_dir() -> pathlib.Path:
-    """``$SANDPILE_STATE_DIR``, else the user cache's ``states`` folder
-    (``meshes.pile.user_cache_dir``); never inside the installed package."""
-    from meshes.pile import user_cache_dir
-    return user_cache_dir("states", STATE_DIR_ENV)
 
 
 def gravity_part(scene: dict) -> dict:
@@ -62,7 +52,7 @@ def gravity_part(scene: dict) -> dict:
 
 
 def state_key(scene: dict) -> str:
-    from model.runs.cache import code_version
+    """sha256 (20 hex) of the gravity part of ``scene`` (sorted JSON) and the code version."""
     payload = json.dumps(gravity_part(scene), sort_keys=True) + code_version()
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
@@ -114,10 +104,8 @@ def save(key: str, state: dict | None, comm, state_dir=None) -> pathlib.Path:
     """Write the gathered state (rank 0) atomically: temporary name, then rename."""
     path = state_file(key, state_dir)
     if comm.rank == 0:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.parent / f".{path.stem}.tmp-{uuid.uuid4().hex[:8]}.npz"
-        np.savez(tmp, **state)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:   # a .npz name: np.savez adds no suffix
+            np.savez(tmp, **state)
     comm.barrier()
     return path
 
