@@ -2,11 +2,13 @@
 solves, and JSON output.
 
 Nothing here changes the model: the solver is built exactly as ``model.runs.run.run_scene``
-builds it (``problem_from_scene`` -> ``ElastoplasticSolver``); the instrumentation only
-wraps bound methods of one solver instance (residual / Jacobian assembly, strain
-evaluation, scatter, commit) and hands the solver a timing proxy of the material, so the
-split of a Newton iteration is finer than ``ElastoplasticSolver.timings``. The LU split
-(symbolic / numeric factorisation / triangular solves) comes from PETSc's own event log.
+builds it (``problem_from_scene`` -> ``ElastoplasticSolver``); the split of a Newton
+iteration (residual / Jacobian assembly, strain evaluation, scatter, line search, commit,
+factorisation, linear solve) is read from the solver's own dolfinx timers
+(``model.fem.timing.TIMERS``, via ``model.fem.timer_totals`` before and after a solve),
+finer than ``ElastoplasticSolver.timings``; the solver is handed a timing proxy of the
+material (which can also record the trial states). The LU split (symbolic / numeric
+factorisation / triangular solves) comes from PETSc's own event log.
 
 Timing on a shared machine: only RATIOS measured side by side in one process are
 reported as results (e.g. a plastic solve over an elastic solve on the same mesh, measured
@@ -251,59 +253,16 @@ def _petsc_events() -> dict:
     return out
 
 
-def _instrument(solver) -> dict:
-    """Wrap bound methods of ``solver`` with timers; returns the counters (seconds, calls)."""
-    counters = {}
+#: the solver timers the split reads (model.fem.timing.TIMERS keys), by their bench names
+SPLIT_TIMERS = ("residual_assembly", "jacobian_assembly", "strain_evaluation", "scatter", "line_search",
+                "constitutive_update_calls", "commit", "linear_solve_calls", "factorisation", "return_map",
+                "return_map_tangent", "tangent_completion")
 
-    def wrap(name, key=None, after=None):
-        original = getattr(solver, name)
-        key = key or name.strip("_")
-        counters[key] = [0.0, 0]
 
-        def timed(*args, **kwargs):
-            t0 = time.perf_counter()
-            out = original(*args, **kwargs)
-            c = counters[key]
-            c[0] += time.perf_counter() - t0
-            c[1] += 1
-            if after is not None:
-                after()
-            return out
-        setattr(solver, name, timed)
-
-    wrap("_assemble_residual", "residual_assembly")
-    wrap("_assemble_jacobian", "jacobian_assembly")
-    wrap("_current_strain", "strain_evaluation")
-    wrap("_scatter", "scatter")
-    wrap("_line_search", "line_search")
-    wrap("constitutive_update", "constitutive_update_calls")
-
-    solver.bench_step_plastic = []
-
-    def record_plastic():
-        from model.fem import compat as fc
-        n_owned = fc.num_owned_cells(solver.domain)
-        count = solver.comm.allreduce(int(np.count_nonzero(solver.plastic_n[:n_owned])))
-        solver.bench_step_plastic.append({"load_factor": float(solver.load_factor.value),
-                                          "plastic_fraction": solver._global_mean(solver.plastic_n),
-                                          "plastic_points": count})
-
-    wrap("_commit", "commit", after=record_plastic)
-
-    solver.bench_ksp = []
-    last = {"it": 0}
-    # a monitor, because a failed solve destroys the KSP (the model makes a fresh one)
-    solver.ksp.setMonitor(lambda ksp, it, rnorm: last.__setitem__("it", it))
-    first_ksp = solver.ksp
-
-    def record_ksp():
-        replaced = solver.ksp is not first_ksp
-        reason = -99 if replaced else int(solver.ksp.getConvergedReason())  # -99: failed, KSP replaced
-        solver.bench_ksp.append((int(last["it"]), reason))
-        last["it"] = 0
-
-    wrap("_solve_linear", "linear_solve_calls", after=record_ksp)
-    return counters
+def _timer_split(before: dict, after: dict) -> dict:
+    """{key: {"seconds", "calls"}} of the solver's dolfinx timers between two readings
+    (``model.fem.timer_totals``)."""
+    return {k: {"seconds": after[k][1] - before[k][1], "calls": after[k][0] - before[k][0]} for k in SPLIT_TIMERS}
 
 
 class _FirstCut(Exception):
@@ -330,7 +289,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
     solver = problem.solver(elastic_only=elastic_only, record_trials=record_trials, settings=settings,
                             material=material)
     setup = time.perf_counter() - t0
-    counters = _instrument(solver)
+    from model.fem import timer_totals
     if ksp_hook is not None:
         ksp_hook(solver)
     solver.bench_material.reset()
@@ -343,6 +302,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
                 raise _FirstCut(line)
         solver.log = log
     before = _petsc_events()
+    timers_before = timer_totals()
     converged, failure, stopped = True, None, False
     prof = None
     if profile:
@@ -362,6 +322,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
             prof.disable()
             prof.dump_stats(profile)
     after = _petsc_events()
+    split = _timer_split(timers_before, timer_totals())
     lu = {k: {"seconds": after[k][0] - before[k][0], "count": after[k][1] - before[k][1]} for k in LU_EVENTS}
     t = solver.timings
     sizes = solver.mesh_sizes()
@@ -377,7 +338,7 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
         "seconds": t.total,
         "setup_seconds": setup,
         "timings": t.as_dict(),
-        "split": {k: {"seconds": v[0], "calls": v[1]} for k, v in counters.items()},
+        "split": split,
         "return_map": {"seconds": mat.seconds, "calls": mat.calls, "points": mat.points},
         "lu_events": lu,
         "mesh": sizes,
@@ -385,11 +346,12 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
         "newton_iterations_accepted_steps": [int(s.iterations) for s in accepted],
         "attempts": [{"load_factor": s.load_factor, "iterations": s.iterations, "converged": s.converged,
                       "reason": s.reason, "continuation": bool(s.stages)} for s in solver.steps],
-        "step_plastic": solver.bench_step_plastic,
+        "step_plastic": [{k: c[k] for k in ("load_factor", "plastic_fraction", "plastic_points")}
+                         for c in solver.commits],
         "first_yield_load_factor": solver.first_yield_load_factor,   # the solver's jump (c > 0), or None
         "line_search_alphas": [float(a) for a in solver.line_search_steps],
-        "ksp_iterations": [k[0] for k in solver.bench_ksp],
-        "ksp_reasons": [k[1] for k in solver.bench_ksp],
+        "ksp_iterations": [k[0] for k in solver.linear.history],
+        "ksp_reasons": [k[1] for k in solver.linear.history],
     }
     if record_trials:
         out["_trials"] = mat.record

@@ -183,13 +183,13 @@ def test_releasing_a_support_keeps_the_equilibrium(tmp_path):
     domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
     solver = ElastoplasticSolver(domain, tags, problem.material, list(problem.supports), settings=problem.newton)
     solver.solve(problem.steps)
-    before = solver._assemble_residual()
+    before = solver.assemble_residual()
     segment_y = [d for c, s, d in solver.dirichlet_dofs if s.name == "segment" and c == 1][0]
     base_y = [d for c, s, d in solver.dirichlet_dofs if s.name == "base" and c == 1][0]
     shared = np.intersect1d(segment_y, base_y)
     expected_fy = solver.base_reaction(np.setdiff1d(segment_y, shared))
     force = solver.release_support("segment")
-    after = solver._assemble_residual()
+    after = solver.assemble_residual()
     assert after <= 10 * before + 1e-14 * solver.external_norm()
     assert force[1] == pytest.approx(expected_fy, rel=1e-12)
     assert force[1] > 0   # the base pushes the pile up

@@ -110,7 +110,7 @@ def test_three_paths_reach_the_same_inviscid_solution(psi):
         if name == "viscous":
             assert any(stage.get("beta") for stage in step.stages[1:])
         stresses[name] = solver.stress_n.copy()
-        assert not np.any(solver._result.return_type == 4)  # no apex point in the accepted state
+        assert not np.any(solver.trial.result.return_type == 4)  # no apex point in the accepted state
     scale = np.abs(stresses["plain"]).max()
     for name in ("dilatancy", "viscous"):
         assert np.abs(stresses[name] - stresses["plain"]).max() <= 1e-8 * scale, name
@@ -122,7 +122,9 @@ def test_dilatancy_continuation_leaves_the_target_material_in_place():
     material = solver.material
     solver.solve(2)
     assert solver.material is material and solver.material.dilatancy_deg == 5.0
-    assert solver._apex_jacobian == 0.0
+    assert solver.mode().apex_jacobian_stiffness == 0.0
+    # the accepted state is the target material's (its last stage: psi = 5)
+    assert solver.trial.mode.material.dilatancy_deg == 5.0
     # the second step (a scaled copy for c = 0) needs no continuation... but "always" runs it
     assert all(step.converged for step in solver.steps)
 
@@ -132,9 +134,9 @@ def test_stall_detection_abandons_a_cycling_newton_early():
     the reason, not run to max_iterations."""
     solver = _solver("below-repose", "material.dilatancy_deg=0", "mesh.size=0.03", "mesh.apex_size=0.005",
                      "mesh.surface_size=0.015")
-    solver.settings.max_iterations = 60
-    ok, iterations, norms, reason = solver._newton(1.0, stall=10)
-    assert not ok and reason.startswith("stalled") and iterations < 60
+    attempt = solver.newton(1.0, stall=10, max_iterations=60)
+    assert not attempt.converged and attempt.reason.startswith("stalled") and attempt.iterations < 60
+    assert solver.settings.max_iterations == 40   # an explicit argument, not a changed setting
 
 
 def test_cohesionless_first_step_failure_stops_without_step_cuts():
@@ -196,5 +198,5 @@ def test_a_fresh_solver_can_assemble_its_jacobian():
     """The current state of a new solver is its converged (unloaded) one: a Jacobian can be
     assembled before any constitutive update (the elastic stiffness)."""
     solver = _solver("below-repose")
-    solver._assemble_jacobian()
+    solver.assemble_jacobian()
     assert solver.A.norm() > 0

@@ -73,22 +73,22 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
     domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  degree=problem.degree, settings=problem.newton)
-    converged, *_ = solver._newton(1.0)  # one plastic step from the unstressed state, not committed
-    assert converged
+    attempt = solver.newton(1.0)  # one plastic step from the unstressed state, not committed
+    assert attempt.converged and attempt.reason == "converged"
     u0 = solver.u.x.array.copy()
     direction = solver.du.copy()
     direction.array[:] = np.random.default_rng(7).normal(size=direction.array.size) * 1e-3
     set_bc(direction, solver.bcs, None, 0.0)
     solver.constitutive_update()
-    solver._assemble_jacobian()
+    solver.assemble_jacobian()
     jw = solver.A.createVecLeft()
     solver.A.mult(direction, jw)
-    plastic = int(np.sum(solver._result.return_type != 0))
+    plastic = int(np.sum(solver.trial.result.return_type != 0))
     # a stress-only update (line-search trial) completes the same tangent when a Jacobian is needed
     before = solver.counters.tangent_points
     solver.constitutive_update(tangent=False)
     assert solver.counters.tangent_points == before
-    solver._assemble_jacobian()
+    solver.assemble_jacobian()
     assert solver.counters.tangent_points > before
     jw_lazy = solver.A.createVecLeft()
     solver.A.mult(direction, jw_lazy)
@@ -100,7 +100,7 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
         solver.u.vector.axpy(sign * h, direction)
         fc.update_ghosts(solver.u)
         solver.constitutive_update()
-        solver._assemble_residual()
+        solver.assemble_residual()
         residuals.append(solver.b.copy())
     fd = residuals[0] - residuals[1]
     fd.scale(1 / (2 * h))

@@ -21,6 +21,7 @@ import pathlib
 
 import basix
 import dolfinx
+import dolfinx.common
 import dolfinx.fem.petsc as fem_petsc
 import numpy as np
 import ufl
@@ -45,6 +46,22 @@ def require_supported_dolfinx() -> None:
 
 
 require_supported_dolfinx()
+
+
+def timer(name: str):
+    """A dolfinx wall-clock timer named ``name``, as a context manager (it adds to the
+    process-wide dolfinx timing table, ``dolfinx.common.list_timings``)."""
+    return dolfinx.common.Timer(name)
+
+
+def timer_total(name: str) -> tuple[int, float]:
+    """(calls, wall seconds) accumulated so far by the dolfinx timer ``name``; (0, 0.0)
+    when it never ran."""
+    try:
+        calls, wall, _, _ = dolfinx.common.timing(name)
+    except RuntimeError:
+        return 0, 0.0
+    return int(calls), float(wall)
 
 
 def versions() -> dict:

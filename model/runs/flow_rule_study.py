@@ -301,7 +301,7 @@ def _cohesion_reduction(scene, cohesions, log):
         u = solver.u.x.array.reshape(-1, 2)
         return {"cohesion": c, "converged": bool(ok), "iterations": int(iterations), "reason": reason,
                 "max_displacement": float(np.linalg.norm(u, axis=1).max() / H),
-                "plastic_fraction": float(solver._global_mean(solver.plastic_n))}
+                "plastic_fraction": float(solver.global_mean(solver.plastic_n))}
 
     stages = []
     try:
@@ -314,16 +314,17 @@ def _cohesion_reduction(scene, cohesions, log):
             break
         # the same inviscid problem with a lower cohesion, from the last converged state
         solver.material = dataclasses.replace(solver.material, cohesion=c)
-        ok, iterations, _, reason = solver._newton(1.0, restart=False, stall=solver.settings.stall_iterations)
+        attempt = solver.newton(1.0, restart=False, stall=solver.settings.stall_iterations)
+        ok, iterations, reason = attempt.converged, attempt.iterations, attempt.reason
         if not ok:
-            solver._restore(1.0)
-            ok, more, _, reason = solver._continuation(1.0)[:4]
-            iterations += more
+            solver.restore()
+            attempt = solver.viscous_continuation(1.0)
+            ok, iterations, reason = attempt.converged, iterations + attempt.iterations, attempt.reason
         if ok:
-            solver._commit()
+            solver.commit()
         stages.append(stage_row(c, ok, iterations, reason))
         if not ok:
-            solver._restore(1.0)
+            solver.restore()
             stages[-1]["max_displacement"] = None   # (no state at this cohesion)
         if log:
             log(f"cohesion {c:g}: {reason}")

@@ -120,7 +120,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
         converged, failure = False, exc
         say(f"STOPPED: {exc}")
     summary = None
-    plastic_mean = float(solver._global_mean(solver.plastic_n))   # collective: every rank
+    plastic_mean = float(solver.global_mean(solver.plastic_n))   # collective: every rank
     if comm.rank == 0:
         summary = {
             "scene": scene["name"],

@@ -279,7 +279,7 @@ def _experiment_phase(solver, experiment, say):
                        "force_held": float(forces[-1]),
                        "failure": None if failure is None else str(failure),
                        "secant_stiffness": secant,
-                       "plastic_fraction_after": float(solver._global_mean(solver.plastic_n))})
+                       "plastic_fraction_after": float(solver.global_mean(solver.plastic_n))})
     experiment["direction"] = list(experiment["direction"])
     return experiment
 
@@ -553,7 +553,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
                            "failure": "not made: the gravity solve did not converge"})
     observer.finish()
     equilibrium = _equilibrium(solver, problem.mesh_spec.half)
-    point_fraction = float(solver._global_mean(solver.plastic_n))   # collective: every rank
+    point_fraction = float(solver.global_mean(solver.plastic_n))   # collective: every rank
     area_fraction = _plastic_area_fraction(solver)                  # collective
     outputs = scene["outputs"]
     want_wedge = outputs["wedge"] and problem.plastic and experiment is None

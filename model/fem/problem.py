@@ -1,0 +1,285 @@
+"""The discrete problem: forms, loads, supports, assembly and reactions.
+
+Residual (plane strain, small strain, tension positive, FE frame x horizontal, y up), at
+the main load factor lambda and the probe factor mu:
+
+    R(u; v) = int sigma(u) : eps(v) dx - lambda F_main(v) - mu F_probe(v) - f_fixed . v,
+
+F_main = gravity (body force (0, -rho g) per unit volume, on the placed material in a
+layered build) plus the dead tractions; F_probe = the :class:`ProbeLoad` (in a layered
+build: the weight of the layer being placed); f_fixed = the reactions of released
+supports, held as nodal loads. Jacobian J(u; du, v) = int eps(v) : D : eps(du) dx with the
+tangent D of the quadrature fields. Supports are :class:`DirichletSpec`: homogeneous,
+so the Newton corrections vanish there and the Dirichlet rows of R are zero.
+
+The reaction of a support is the residual assembled without supports, summed over its
+dofs: at a constrained dof F_int = lambda F_ext + reaction, so R = F_int - lambda F_ext
+is the force the support exerts on the body.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import numpy as np
+import ufl
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from model.fem import compat as fc
+from model.fem.quadrature import QuadratureFields, strain4, virtual_strain4
+from model.fem.timing import Counters, Timings, timed
+
+
+@dataclasses.dataclass
+class ProbeLoad:
+    """A second, independently ramped load (the probe factor), added to a converged state:
+    surface tractions ``[(facet tags, t(x, n) -> ufl vector)]`` and/or a body force
+    ``b(x) -> ufl vector`` per unit volume. Both are in the FE frame (y up, tension
+    positive) and are multiplied by the probe factor."""
+    tractions: list = dataclasses.field(default_factory=list)
+    body_force: Callable | None = None
+
+    def __bool__(self):
+        return bool(self.tractions) or self.body_force is not None
+
+
+@dataclasses.dataclass
+class DirichletSpec:
+    """Homogeneous displacement condition named ``name``: ``component`` 0 (x), 1 (y) or
+    None (both) on the facets tagged ``facet_tags``, or at the single geometric ``point``."""
+    name: str
+    component: int | None
+    facet_tags: tuple = ()
+    point: tuple | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Loads:
+    """What the problem is loaded by: gravity (rho g = ``unit_weight``, 0 or off: none),
+    dead tractions ``[(facet tags, t(x, n))]`` on the main factor, an optional probe, and
+    ``construction``: gravity on the placed material only, the layer being placed as the
+    probe load."""
+    unit_weight: float = 0.0
+    tractions: tuple = ()
+    probe: ProbeLoad | None = None
+    construction: bool = False
+
+    @property
+    def gravity(self) -> bool:
+        return self.unit_weight != 0.0
+
+
+class DiscreteProblem:
+    """Forms, supports, the Jacobian matrix and residual vector, and the load factors
+    (``load_factor`` = lambda, ``probe_factor`` = mu, dolfinx Constants) of one body."""
+
+    def __init__(self, domain, facet_tags, V, u, fields: QuadratureFields, supports: list[DirichletSpec],
+                 loads: Loads, degree: int, timings: Timings, counters: Counters):
+        self.domain, self.comm, self.V, self.u, self.fields = domain, domain.comm, V, u, fields
+        self.facet_tags, self.loads = facet_tags, loads
+        self.timings, self.counters = timings, counters
+        self.load_factor = fc.Constant(domain, PETSc.ScalarType(0.0))
+        self.probe_factor = fc.Constant(domain, PETSc.ScalarType(0.0))
+        self.unit_weight = float(loads.unit_weight)
+        self.probe = loads.probe
+        self._compile_forms(degree)
+        self.bcs, self.dirichlet_dofs = self._make_bcs(supports)
+        self.A = fc.create_matrix(self.form_jacobian)
+        self.b = fc.create_vector(self.form_residual)
+        self.du = self.A.createVecRight()
+        self.fixed_nodal_load = None   # reactions of released supports (PETSc Vec) or None
+        self.assemble_unit_loads()
+
+    # ------------------------------------------------------------------ forms
+    def _compile_forms(self, degree: int) -> None:
+        domain, loads, fields = self.domain, self.loads, self.fields
+        dx = fields.measure()
+        v, du = ufl.TestFunction(self.V), ufl.TrialFunction(self.V)
+        internal = ufl.dot(fields.stress_function, virtual_strain4(v)) * dx
+        x, normal = ufl.SpatialCoordinate(domain), ufl.FacetNormal(domain)
+
+        def surface_terms(tractions):
+            ds = fc.measure_ds(domain, self.facet_tags, quadrature_degree=2 * degree + 2)
+            return [ufl.dot(t(x, normal), v) * ds(int(tag)) for tags, t in tractions for tag in tags]
+
+        gravity_vector = ufl.as_vector([0.0, -self.unit_weight])
+        if loads.construction:
+            W_weight = fc.quadrature_space(domain, fields.degree, 1)
+            self.cell_dofs_weight = fc.quadrature_cell_dofs(W_weight)
+            self.placed_weight = fc.new_function(W_weight, "placed")     # 1 where material is placed
+            self.layer_weight = fc.new_function(W_weight, "layer")       # 1 in the layer being placed
+            main_terms = [self.placed_weight[0] * ufl.dot(gravity_vector, v) * dx]
+            self.probe = ProbeLoad(body_force=lambda x: self.layer_weight[0] * gravity_vector)
+        else:
+            main_terms = [ufl.dot(gravity_vector, v) * dx] if loads.gravity else []
+        main_terms += surface_terms(loads.tractions)
+        probe_terms = []
+        if self.probe is not None:
+            if self.probe.body_force is not None:
+                probe_terms.append(ufl.dot(self.probe.body_force(x), v) * dx)
+            probe_terms += surface_terms(self.probe.tractions)
+        self.residual_terms = self._term_names()
+        residual = internal
+        external = sum(main_terms[1:], main_terms[0]) if main_terms else None
+        external_probe = sum(probe_terms[1:], probe_terms[0]) if probe_terms else None
+        if external is not None:
+            residual = residual - self.load_factor * external
+        if external_probe is not None:
+            residual = residual - self.probe_factor * external_probe
+        self.form_residual = fc.compile_form(residual)
+        self.form_internal = fc.compile_form(internal)
+        self.form_external_unit = fc.compile_form(external) if external is not None else None
+        self.form_external_probe = fc.compile_form(external_probe) if external_probe is not None else None
+        self.form_jacobian = fc.compile_form(
+            ufl.dot(virtual_strain4(v), ufl.dot(fields.tangent_matrix(), strain4(du))) * dx)
+        self.form_area = fc.compile_form(1.0 * dx)
+
+    def _term_names(self) -> list[str]:
+        """The integrals of the residual, by name: what this problem assembles."""
+        loads, probe = self.loads, self.loads.probe
+        return (["internal"] + (["gravity"] if loads.gravity and not loads.construction else [])
+                + (["gravity:placed", "gravity:layer"] if loads.construction else [])
+                + [f"traction:{tag}" for tags, _ in loads.tractions for tag in tags]
+                + (["probe:body"] if probe is not None and probe.body_force is not None
+                   and not loads.construction else [])
+                + ([f"probe:traction:{tag}" for tags, _ in probe.tractions for tag in tags]
+                   if probe is not None else []))
+
+    def _make_bcs(self, supports):
+        bcs, dirichlet_dofs = [], []
+        for spec in supports:
+            components = [0, 1] if spec.component is None else [spec.component]
+            for comp in components:
+                sub = fc.sub_space(self.V, comp)
+                if spec.point is not None:
+                    dofs = fc.locate_vertex_dofs(sub, spec.point)
+                else:
+                    facets = fc.facets_with_tags(self.facet_tags, spec.facet_tags)
+                    dofs = fc.locate_facet_dofs(sub, facets)
+                bcs.append(fc.dirichlet_bc_zero(sub, dofs))
+                dirichlet_dofs.append((comp, spec, dofs))
+        return bcs, dirichlet_dofs
+
+    # ------------------------------------------------------------------ loads
+    def factor(self, load: str):
+        """The Constant of the load factor ``load`` ("main": lambda, "probe": mu)."""
+        return self.load_factor if load == "main" else self.probe_factor
+
+    def assemble_unit_loads(self) -> None:
+        """F_main and F_probe per unit factor, Dirichlet rows zeroed (current supports)."""
+        self.external_unit = fc.create_vector(self.form_residual)
+        self.external_probe_unit = fc.create_vector(self.form_residual)
+        for vec, form in ((self.external_unit, self.form_external_unit),
+                          (self.external_probe_unit, self.form_external_probe)):
+            if form is not None:
+                fc.assemble_residual_into(vec, form, self.form_jacobian, self.bcs)
+        self.external_unit_norm = self.external_unit.norm()
+
+    def external_norm(self) -> float:
+        """||F_ext|| at the current factors: lambda F_main + mu F_probe + f_fixed."""
+        lam, mu = float(self.load_factor.value), float(self.probe_factor.value)
+        if mu == 0.0 and self.fixed_nodal_load is None:
+            return abs(lam) * self.external_unit_norm
+        total = self.external_unit.copy()
+        total.scale(lam)
+        total.axpy(mu, self.external_probe_unit)
+        if self.fixed_nodal_load is not None:
+            total.axpy(1.0, self.fixed_nodal_load)
+        return total.norm()
+
+    # --------------------------------------------------------------- assembly
+    def assemble_residual(self) -> float:
+        """R(u) into ``b`` (Dirichlet rows zero) from the scattered stress; returns ||R||."""
+        with timed("residual_assembly", self.timings, "assembly"):
+            fc.assemble_residual_into(self.b, self.form_residual, self.form_jacobian, self.bcs)
+            if self.fixed_nodal_load is not None:
+                self.b.axpy(-1.0, self.fixed_nodal_load)
+            self.counters.residual_assemblies += 1
+        return self.b.norm()
+
+    def assemble_jacobian(self) -> None:
+        """J into ``A`` from the scattered tangent (identity rows at the supports)."""
+        with timed("jacobian_assembly", self.timings, "assembly"):
+            fc.assemble_matrix_into(self.A, self.form_jacobian, self.bcs)
+            self.counters.jacobian_assemblies += 1
+
+    # -------------------------------------------------------------- reactions
+    def _n_owned(self) -> int:
+        return self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+
+    def unconstrained_residual(self):
+        """F_int - lambda F_main - mu F_probe - f_fixed, assembled without supports: at a
+        supported dof, the force the support exerts on the body."""
+        b = fc.assemble_plain_vector(self.form_internal)
+        for form, factor in ((self.form_external_unit, self.load_factor),
+                             (self.form_external_probe, self.probe_factor)):
+            if form is not None and float(factor.value) != 0.0:
+                b.axpy(-float(factor.value), fc.assemble_plain_vector(form))
+        if self.fixed_nodal_load is not None:
+            b.axpy(-1.0, self.fixed_nodal_load)
+        return b
+
+    def reaction_sum(self, dofs) -> float:
+        """Sum of the support force on the body over the (unrolled) ``dofs``, owned ones
+        counted once over the ranks."""
+        b = self.unconstrained_residual()
+        dofs = np.asarray(dofs)
+        dofs = dofs[dofs < self._n_owned()]
+        return self.comm.allreduce(float(b.array_r[dofs].sum()), op=MPI.SUM)
+
+    def external_force_y(self) -> float:
+        """Sum of the vertical external nodal forces (gravity, probe, released reactions) at
+        the current factors, every dof (owned, summed over ranks); y up."""
+        total = None
+        for form, factor in ((self.form_external_unit, self.load_factor),
+                             (self.form_external_probe, self.probe_factor)):
+            if form is not None and float(factor.value) != 0.0:
+                vec = fc.assemble_plain_vector(form)
+                vec.scale(float(factor.value))
+                total = vec if total is None else (total.axpy(1.0, vec) or total)
+        n_owned = self._n_owned()
+        local = 0.0
+        if total is not None:
+            local += float(total.array_r[1:n_owned:2].sum())
+        if self.fixed_nodal_load is not None:
+            local += float(self.fixed_nodal_load.array_r[1:n_owned:2].sum())
+        return self.comm.allreduce(local, op=MPI.SUM)
+
+    def release_support(self, name: str, component: int | None = None) -> np.ndarray:
+        """Replace the support ``name`` (its ``component``, or all) by its reaction at the
+        current state, held as a fixed nodal load f_fixed (R(u) - f_fixed = 0, so f_fixed =
+        R(u_n)): equilibrium is unchanged and the released dofs are free from now on.
+        Returns the released reaction [Fx, Fy] (force of the support on the body, FE frame)."""
+        chosen = [i for i, (comp, spec, _) in enumerate(self.dirichlet_dofs)
+                  if spec.name == name and (component is None or comp == component)]
+        released = [self.dirichlet_dofs[i] for i in chosen]
+        if not released:
+            raise ValueError(f"no support named {name!r}" + ("" if component is None else f" in component {component}"))
+        reaction = self.unconstrained_residual()
+        n_owned = self._n_owned()
+        self.dirichlet_dofs = [e for i, e in enumerate(self.dirichlet_dofs) if i not in chosen]
+        self.bcs = [bc for i, bc in enumerate(self.bcs) if i not in chosen]
+        still_supported = np.zeros(reaction.getLocalSize(), dtype=bool)
+        for _, _, dofs in self.dirichlet_dofs:   # e.g. a segment's end vertex shared with the base
+            still_supported[np.asarray(dofs)[np.asarray(dofs) < n_owned]] = True
+        mask = np.zeros(reaction.getLocalSize(), dtype=bool)
+        force = np.zeros(2)
+        for comp, _, dofs in released:
+            owned = np.asarray(dofs)[np.asarray(dofs) < n_owned]
+            owned = owned[~still_supported[owned]]
+            mask[owned] = True
+            force[comp] += reaction.array_r[owned].sum()
+        force = self.comm.allreduce(force, op=MPI.SUM)
+        values = np.where(mask, reaction.array_r, 0.0)
+        if self.fixed_nodal_load is None:
+            self.fixed_nodal_load = self.b.duplicate()
+            self.fixed_nodal_load.set(0.0)
+        with self.fixed_nodal_load.localForm() as local:
+            local.array[: len(values)] += values
+        self.assemble_unit_loads()
+        return force
+
+    def area(self) -> float:
+        """|Omega| (the measure of the domain)."""
+        return fc.assemble_scalar(self.form_area, self.comm)

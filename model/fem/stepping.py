@@ -1,0 +1,267 @@
+"""Load stepping: a load factor ramped in equal increments, failing increments cut.
+
+``ramp(solver, steps, target, load)`` raises the factor of ``load`` ("main": gravity and
+the dead tractions; "probe": the probe load, the main factor held) from its reached value
+to ``target`` in ``steps`` equal increments. Each increment is one Newton attempt from
+the last converged state, then, if it fails, the continuations the settings ask for
+(``continuation.py``); a converged increment is committed, a failed one is undone and cut
+in half (the next success doubles it again, up to the nominal size), up to
+``max_step_cuts`` times; then the solve stops, keeps the last converged state, and raises
+:class:`SolveFailed` saying where and why.
+
+Two problems where a smaller increment cannot help, so Newton continues from where it
+stopped while each round at least halves the residual: c = 0 under gravity alone (the
+solution is homogeneous of degree 1 in the load: every increment is the same problem
+scaled; the first one failing is final) and a layer of a pour at its limit state
+(Newton converges linearly there: the Jacobian at the solution is singular).
+
+With c > 0, from the unloaded state, the main factor first jumps to first yield
+(:func:`elastic_to_first_yield`): no purely elastic load steps.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+from mpi4py import MPI
+
+from model.fem.continuation import dilatancy_continuation, viscous_continuation
+from model.fem.newton import NewtonResult
+
+
+class SolveFailed(RuntimeError):
+    """Newton failed even after the allowed step cuts; the last converged state is kept."""
+
+    def __init__(self, message, load_factor_reached, residual_stalled_at):
+        super().__init__(message)
+        self.load_factor_reached = load_factor_reached
+        self.residual_stalled_at = residual_stalled_at
+
+
+@dataclasses.dataclass
+class StepRecord:
+    """One attempted load step: the load factor aimed at and the Newton history."""
+    load_factor: float
+    iterations: int
+    residual_norms: list
+    converged: bool
+    reason: str = ""
+    stages: list = dataclasses.field(default_factory=list)
+    load: str = "main"   # which load factor the step ramped: "main" or "probe"
+
+
+def _record(aim, result: NewtonResult, load, stages=()) -> StepRecord:
+    return StepRecord(aim, result.iterations, [float(n) for n in result.residual_norms], result.converged,
+                      result.reason, stages=list(stages), load=load)
+
+
+def elastic_to_first_yield(solver, target: float) -> float:
+    """From the unloaded state with c > 0: the main load factor of first yield, reached in
+    one step. Under proportional loading an elastic stress is lambda sigma_1 and
+
+        f = g(sigma) - 2 c cos(phi),  g = (s1 - s3) + (s1 + s3) sin(phi)
+
+    is homogeneous in g, so first yield is at lambda_y = min 2 c cos(phi) / g(sigma_1) over
+    the points with g(sigma_1) > 0. One linear solve at ``target`` (tangent C) gives
+    sigma_1; u is scaled to min(lambda_y, target), the stress re-evaluated through the return
+    map and the step accepted on the residual test of any step. Returns the factor reached
+    (0 when the jump is not in equilibrium)."""
+    t0 = time.perf_counter()
+    factor = solver.problem.factor("main")
+    factor.value = target
+    solver.start_from_converged()
+    norm0 = solver.assemble_residual()
+    solver.assemble_jacobian()
+    if not solver.solve_linear():
+        solver.restore()
+        return 0.0
+    solver.step(1.0)
+    stress_unit = (solver.fields.strain() @ solver.stiffness.T).reshape(-1, 4) / target
+    material = solver.material
+    two_c_cos = 2.0 * material.cohesion * math.cos(math.radians(material.friction_deg))
+    g_unit = material.yield_function(stress_unit) + two_c_cos
+    positive = g_unit > 0
+    local = float((two_c_cos / g_unit[positive]).min()) if positive.any() else math.inf
+    first_yield = solver.comm.allreduce(local, op=MPI.MIN)
+    solver.first_yield_load_factor = first_yield
+    reach = min(first_yield, target)
+    solver.u.x.array[:] *= reach / target
+    factor.value = reach
+    solver.constitutive_update()
+    norm = solver.assemble_residual()
+    ok = norm <= solver.settings.atol + solver.settings.rtol * solver.external_norm()
+    solver.steps.append(StepRecord(reach, 1, [float(norm0), float(norm)], ok,
+                                   "elastic up to the first yield" if ok else "elastic jump not in equilibrium"))
+    solver.timings.total += time.perf_counter() - t0
+    if not ok:
+        solver.restore()
+        return 0.0
+    solver.commit()
+    solver.reached_load_factor = reach
+    solver.log(f"elastic solve: first yield at load factor {first_yield:.6g}; jumped to {reach:.6g} "
+               f"(|R| {norm:.3e})")
+    return reach
+
+
+@dataclasses.dataclass
+class _Ramp:
+    """What one ramp knows while it steps."""
+    load: str
+    label: str
+    homogeneous: bool     # c = 0, gravity only, main factor: increments are the same problem scaled
+    layer_step: bool      # the probe factor of a layered pour (a new layer's weight)
+
+
+def _first_attempt(solver, ramp: _Ramp, aim: float) -> StepRecord:
+    """The plain Newton attempt of an increment (none when a continuation is requested
+    first), then, for the two problems step cuts cannot help, Newton continued."""
+    s = solver.settings
+    direct, dilatancy_first, non_associated = _continuation_requests(solver)
+    if direct or dilatancy_first:
+        result = NewtonResult(False, 0, [], "continuation requested")
+    else:
+        result = solver.newton(aim, load=ramp.load, stall=s.stall_iterations if non_associated else 0)
+    record = _record(aim, result, ramp.load)
+    norms, rounds = result.residual_norms, 0
+    round_start = norms[0] if norms else math.inf
+    while (not record.converged and (ramp.homogeneous or ramp.layer_step) and not direct
+           and rounds < s.max_step_cuts and record.reason.startswith("no convergence")
+           and norms[-1] < 0.5 * (norms[0] if ramp.homogeneous else round_start)):
+        rounds += 1
+        round_start = norms[-1]
+        why = "homogeneous problem" if ramp.homogeneous else "layer step converging linearly"
+        solver.log(f"  {ramp.label} {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
+                   f"{why}: Newton continues")
+        more = solver.newton(aim, load=ramp.load, restart=False)
+        norms = record.residual_norms + [float(n) for n in more.residual_norms[1:]]
+        record = StepRecord(aim, record.iterations + more.iterations, norms, more.converged, more.reason,
+                            load=ramp.load)
+    return record
+
+
+def _continuation_requests(solver) -> tuple[bool, bool, bool]:
+    """(viscous continuation first, dilatancy continuation first, psi < phi)."""
+    s, m = solver.settings, solver.material
+    non_associated = not solver.elastic_only and m.dilatancy_deg < m.friction_deg
+    return (s.viscous_continuation == "always", non_associated and s.dilatancy_continuation == "always",
+            non_associated)
+
+
+def _continuations(solver, ramp: _Ramp, aim: float, record: StepRecord, reached: float) -> StepRecord:
+    """The continuations of a failing increment, in order: the requested ("always") one
+    first, then the "on-failure" ones, viscous before dilatancy; each from the last
+    converged state. The one-line reason of a failure names every attempt."""
+    s = solver.settings
+    direct, dilatancy_first, non_associated = _continuation_requests(solver)
+    order = (["dilatancy"] if dilatancy_first else []) + (["viscous"] if direct else [])
+    if s.viscous_continuation == "on-failure":
+        order.append("viscous")
+    if non_associated and s.dilatancy_continuation == "on-failure":
+        order.append("dilatancy")
+    attempts = [] if (direct or dilatancy_first) else [f"Newton: {record.reason}"]
+    for path in order:
+        if record.converged:
+            break
+        first = record.stages or [{"first_attempt": record.residual_norms}]
+        solver.restore()
+        if path == "dilatancy":
+            psi_start = solver.material.friction_deg if s.dilatancy_start is None else s.dilatancy_start
+            solver.log(f"  {ramp.label} {aim:.6f}: failed ({record.reason}); dilatancy continuation "
+                       f"from psi = {psi_start:g}")
+            result = solver.dilatancy_continuation(aim, load=ramp.load)
+        else:
+            if not direct:
+                solver.log(f"  {ramp.label} {aim:.6f}: failed ({record.reason}); viscoplastic continuation")
+            result = solver.viscous_continuation(aim, load=ramp.load)
+        attempts.append(result.reason)
+        reason = result.reason if result.converged else "; then ".join(attempts)
+        record = StepRecord(aim, record.iterations + result.iterations, [float(n) for n in result.residual_norms],
+                            result.converged, reason, stages=first + result.stages, load=ramp.load)
+    return record
+
+
+def _progress(solver, reached, target, t_start) -> None:
+    if solver.comm.rank == 0:
+        done = reached / max(target, 1e-300)
+        bar = "#" * int(30 * done)
+        print(f"\r[{bar:<30}] {100 * done:5.1f}%  {time.perf_counter() - t_start:7.1f} s", end="",
+              file=sys.stderr, flush=True)
+
+
+def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: str = "main") -> float:
+    """Ramp the factor of ``load`` to ``target`` in ``steps`` increments (see the module
+    docstring). Returns the reached factor; raises :class:`SolveFailed` (state kept at the
+    last converged factor) when an increment cannot be completed."""
+    if load not in ("main", "probe"):
+        raise ValueError(f"load must be 'main' or 'probe', got {load!r}")
+    if load == "probe" and solver.probe is None:
+        raise ValueError("this solver has no probe load")
+    held = solver.fixed_nodal_load is None and float(solver.probe_factor.value) == 0.0
+    label = "load factor" if load == "main" else ("layer load factor" if solver.construction else "probe factor")
+    ramp_ = _Ramp(load, label, homogeneous=solver.homogeneous and load == "main" and held,
+                  layer_step=solver.construction and load == "probe")
+    t_start = time.perf_counter()
+    solver.mark_converged()
+    reached = solver.reached_load_factor if load == "main" else solver.reached_probe_factor
+    if (load == "main" and reached == 0.0 and solver.settings.jump_to_first_yield and not solver.elastic_only
+            and solver.material.cohesion > 0 and held and target > 0):
+        reached = elastic_to_first_yield(solver, target)
+        solver.mark_converged()
+    nominal = (target - reached) / steps
+    increment, cuts, step_number = nominal, 0, 0
+    while reached < target - 1e-14 * max(1.0, abs(target)):
+        aim = min(target, reached + increment)
+        if target - aim <= 1e-12 * max(1.0, abs(target)):
+            aim = target   # no round-off remainder step (0.9999999999999999)
+        record = _continuations(solver, ramp_, aim, _first_attempt(solver, ramp_, aim), reached)
+        solver.steps.append(record)
+        if record.converged:
+            step_number += 1
+            reached = _accept(solver, ramp_, aim, record, step_number)
+            if progress:
+                _progress(solver, reached, target, t_start)
+            if cuts and increment < nominal:
+                increment = min(nominal, 2 * increment)
+            continue
+        solver.restore()
+        cuts += 1
+        solver.log(f"step cut: {label} {aim:.6f} failed after {record.iterations} iterations ({record.reason}); "
+                   f"|R| {record.residual_norms[-1]:.3e}")
+        replay = ramp_.homogeneous and reached == 0.0
+        if cuts > solver.settings.max_step_cuts or replay:
+            solver.timings.total += time.perf_counter() - t_start
+            if progress and solver.comm.rank == 0:
+                print(file=sys.stderr)
+            raise _failure(label, aim, record, cuts, reached, replay)
+        increment /= 2
+    if progress and solver.comm.rank == 0:
+        print(file=sys.stderr)
+    solver.timings.total += time.perf_counter() - t_start
+    return reached
+
+
+def _accept(solver, ramp_: _Ramp, aim: float, record: StepRecord, step_number: int) -> float:
+    """Commit a converged increment, record the reached factor, log the step line."""
+    solver.commit()
+    if ramp_.load == "main":
+        solver.reached_load_factor = aim
+    else:
+        solver.reached_probe_factor = aim
+    norms = record.residual_norms
+    solver.log(f"step {step_number:3d}  {ramp_.label} {aim:.6f}  iterations {record.iterations:2d}  "
+               f"|R| {norms[0]:.3e} -> {norms[-1]:.3e}  plastic qp {solver.global_mean(solver.plastic_n):.3f}")
+    return aim
+
+
+def _failure(label, aim, record, cuts, reached, replay) -> SolveFailed:
+    # c = 0 under gravity alone, first step from the unloaded state: a smaller increment is
+    # the same problem scaled, so a step cut replays the same failure
+    why = ("; c = 0 and gravity only: a smaller first step is the same problem scaled, "
+           "so step cuts cannot help" if replay else "")
+    return SolveFailed(f"Newton failed at {label} {aim:.6g} ({record.reason}) after {cuts - 1} step cuts; "
+                       f"last converged {label} {reached:.6g}{why}", reached, float(record.residual_norms[-1]))
+
+
+

@@ -1,0 +1,105 @@
+"""Constitutive-update variants: the stress and tangent of a trial state at every point.
+
+Given the elastic trial stress of the current load step,
+
+    sigma_trial = sigma_n + C : (eps - eps_n)          (tension positive),
+
+the variants are
+
+* elastic (``elastic_only`` problems): sigma = sigma_trial, D = C;
+* inviscid: sigma = R(sigma_trial), the Mohr-Coulomb return map of ``mode.material``, with
+  its consistent tangent D = d sigma / d eps;
+* Duvaut-Lions (``mode.viscous_ratio`` = beta): sigma = (sigma_trial + beta R(sigma_trial))
+  / (1 + beta), tangent (C + beta D) / (1 + beta); beta -> infinity is the inviscid law;
+* apex stiffness (``mode.apex_jacobian_stiffness`` = a > 0): points returned to the cone
+  apex get a C in the *tangent* only (their exact tangent is 0, which makes the tangent of
+  a cell with all its points there singular); the stress, hence the residual, is exact;
+* partly placed material (layer-by-layer construction): the return map at the placed
+  points only; the material not yet placed is a soft elastic filler sigma = sigma_n +
+  s C (eps - eps_n), tangent s C.
+
+The mode is an explicit, immutable argument: a continuation builds the mode it needs
+instead of changing the solver's material or settings.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from model.constitutive.material import APEX, ELASTIC, MohrCoulomb, ReturnResult
+from model.fem.timing import timed
+
+
+@dataclasses.dataclass(frozen=True)
+class UpdateMode:
+    """How the stress follows the trial state: the material whose return map applies, the
+    Duvaut-Lions ratio beta (None: inviscid) and the apex Jacobian stiffness a (0: the
+    exact tangent)."""
+    material: MohrCoulomb
+    viscous_ratio: float | None = None
+    apex_jacobian_stiffness: float = 0.0
+
+
+def trial_stress(stress_n, strain, strain_n, stiffness) -> np.ndarray:
+    """sigma_trial = sigma_n + (eps - eps_n) C^T, per point."""
+    return stress_n + (strain - strain_n) @ stiffness.T
+
+
+def plastic_stress(mode: UpdateMode, trial: np.ndarray, tangent: bool) -> tuple[np.ndarray, ReturnResult]:
+    """Stress (cells, points, 4) of the inviscid or Duvaut-Lions update and the return-map
+    result (whose tangent is computed now only if ``tangent``)."""
+    shape = trial.shape
+    with timed("return_map"):
+        result = mode.material.return_map(trial.reshape(-1, 4), tangent=tangent)
+    stress = result.stress.reshape(shape)
+    if mode.viscous_ratio is not None:
+        beta = mode.viscous_ratio
+        stress = (trial + beta * stress) / (1.0 + beta)
+    return stress, result
+
+
+def plastic_tangent(mode: UpdateMode, result: ReturnResult, shape: tuple, stiffness: np.ndarray) -> np.ndarray:
+    """The tangent (cells, points, 4, 4) of a plastic update of leading ``shape``: the
+    return map's consistent tangent, a C at apex points when a > 0, and the Duvaut-Lions
+    blend (C + beta D) / (1 + beta)."""
+    with timed("return_map_tangent"):
+        tangent = result.compute_tangent().reshape(shape + (4, 4))
+    if mode.apex_jacobian_stiffness:
+        apex = (result.return_type == APEX).reshape(shape)
+        if apex.any():
+            tangent = np.array(tangent)
+            tangent[apex] = mode.apex_jacobian_stiffness * stiffness
+    if mode.viscous_ratio is not None:
+        beta = mode.viscous_ratio
+        tangent = (stiffness + beta * tangent) / (1.0 + beta)
+    return tangent
+
+
+def partly_placed(material: MohrCoulomb, trial, strain, stress_n, strain_n, placed, stiffness,
+                  filler_stiffness: float, elastic_only: bool):
+    """Return map at the placed points only, the soft elastic filler elsewhere (s =
+    ``filler_stiffness``: it carries almost no load and hardly constrains the placed
+    layers; smaller s is closer to empty space). Returns (stress, tangent, result over all
+    points or None when elastic_only, placed points sent through the return map)."""
+    placed = placed.reshape(-1)
+    flat = trial.reshape(-1, 4)
+    stress = np.empty_like(flat)
+    tangent = np.empty((flat.shape[0], 4, 4))
+    soft = ~placed
+    stress[soft] = (stress_n.reshape(-1, 4)[soft]
+                    + filler_stiffness * ((strain - strain_n).reshape(-1, 4)[soft] @ stiffness.T))
+    tangent[soft] = filler_stiffness * stiffness
+    if elastic_only:
+        stress[placed], tangent[placed] = flat[placed], stiffness
+        return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), None, 0
+    with timed("return_map"):
+        result = material.return_map(flat[placed])
+    stress[placed], tangent[placed] = result.stress, result.tangent
+    return_type = np.full(flat.shape[0], ELASTIC, dtype=result.return_type.dtype)
+    return_type[placed] = result.return_type
+    increment = np.zeros_like(flat)
+    increment[placed] = result.plastic_strain_increment
+    full = ReturnResult(stress=stress, tangent=tangent, return_type=return_type,
+                        plastic_strain_increment=increment)
+    return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), full, int(placed.sum())
