@@ -141,3 +141,68 @@ def test_reused_factorisation_keeps_factors_while_they_serve(cholesky):
     assert solver.solve(A3, b, x, residual_norm=1e-3)
     assert solver.factorisations == 2 and residual(A3) <= 3.6e-6
     solver.destroy()
+
+
+def _solve(scene, overrides, **settings):
+    """The scene's complete ramp on the CI mesh with NewtonSettings fields changed:
+    (solver, displacement)."""
+    import dataclasses
+
+    from conftest import COARSE
+    from meshes.pile import pile_msh_path
+    from model.fem.solver import ElastoplasticSolver
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import load_scene
+
+    problem = problem_from_scene(load_scene(scene, COARSE + list(overrides)))
+    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
+                                 degree=problem.degree, settings=dataclasses.replace(problem.newton, **settings))
+    solver.solve(problem.steps)
+    return solver, solver.u.x.array.copy()
+
+
+#: the strategies against today's configuration (line search on ||R||, MUMPS LU, no scaled start)
+TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
+STRATEGIES = {
+    "scaled start": {"homogeneous_scaling": True},
+    "merit line search": {"line_search": "merit"},
+    "LDLT": {"linear_solver": "mumps-ldlt"},
+    "LU reuse": {"linear_solver": "mumps-reuse"},
+}
+
+
+@pytest.mark.parametrize("scene", ["at-repose", "below-repose"])
+def test_each_strategy_reaches_todays_solution(scene):
+    """Same converged state to the solver tolerance: ||R|| <= rtol ||F_ext|| with rtol = 1e-10
+    bounds the displacement difference by the condition of the tangent, far below 1e-7 here."""
+    today, u_today = _solve(scene, [], **TODAY)
+    for name, fields in STRATEGIES.items():
+        solver, u = _solve(scene, [], **{**TODAY, **fields})
+        assert all(step.converged for step in solver.steps), name
+        assert np.linalg.norm(u - u_today) <= 1e-7 * np.linalg.norm(u_today), name
+        if name == "scaled start":   # c = 0: every step after the first is the scaled state, no iteration
+            assert [s.iterations for s in solver.steps][1:] == [0] * (len(solver.steps) - 1)
+            assert [s.iterations for s in today.steps][1:] == [1] * (len(today.steps) - 1)
+
+
+def test_merit_line_search_is_used_for_associated_flow_only():
+    from model.fem.newton import LINE_SEARCHES, backtracking_line_search
+    associated, _ = _solve("below-repose", ["loading.steps=1"], line_search="merit", max_iterations=40)
+    assert associated.line_search() is LINE_SEARCHES["merit"]
+    non_associated, _ = _solve("below-repose", ["loading.steps=1", "material.dilatancy_deg=20"], line_search="merit")
+    assert non_associated.line_search() is backtracking_line_search
+
+
+def test_scene_names_of_linear_solvers_and_line_searches_are_the_models():
+    from model.fem.linear import LINEAR_SOLVERS as fem_solvers
+    from model.fem.newton import LINE_SEARCHES as fem_searches
+    from model.scenes.schema import LINE_SEARCHES, LINEAR_SOLVERS
+    assert tuple(fem_solvers) == LINEAR_SOLVERS and tuple(fem_searches) == LINE_SEARCHES
+
+
+def test_ldlt_is_refused_for_a_non_symmetric_tangent():
+    from model.scenes.schema import SceneError, load_scene
+    with pytest.raises(SceneError, match="mumps-ldlt"):
+        load_scene("below-repose", ["solver.linear_solver=mumps-ldlt", "material.dilatancy_deg=10"])
+    load_scene("below-repose", ["solver.linear_solver=mumps-ldlt"])   # psi = phi: accepted

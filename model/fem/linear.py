@@ -3,7 +3,10 @@
 ``mumps`` / ``petsc-lu``: a direct LU (MUMPS or PETSc's own), KSP "preonly". A layered
 build lets MUMPS detect null pivots (ICNTL(24)): cells of a freshly placed layer next to
 the filler can have every point at the cone apex (zero tangent); the residual test still
-decides what is accepted. ``gmres-gamg``: GMRES preconditioned by algebraic multigrid
+decides what is accepted. ``mumps-ldlt``: MUMPS LDL^T of the symmetric tangent
+(associated flow, psi = phi; the matrix is flagged symmetric, so it must be).
+``mumps-reuse``: FGMRES preconditioned by the last MUMPS LU, refactorised only when the
+old factors no longer serve, with Eisenstat-Walker forcing (``factor_reuse``). ``gmres-gamg``: GMRES preconditioned by algebraic multigrid
 (the non-associated tangent is non-symmetric: GMRES, never CG).
 
 The factorisation runs in ``KSP.setUp`` (timer "factorisation"), the triangular solves in
@@ -17,10 +20,11 @@ from __future__ import annotations
 import numpy as np
 from petsc4py import PETSc
 
+from model.fem.factor_reuse import ReusedFactorisation
 from model.fem.timing import Timings, timed
 
 #: the linear solvers a scene may name (``solver.linear_solver``)
-LINEAR_SOLVERS = ("mumps", "petsc-lu", "gmres-gamg")
+LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg")
 FAILED = -99
 
 
@@ -33,16 +37,17 @@ class LinearSolver:
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
-        self.ksp = self._make_ksp()
+        self.reused = ReusedFactorisation(comm, null_pivots=null_pivots) if kind == "mumps-reuse" else None
+        self.ksp = self.reused.ksp if self.reused else self._make_ksp()
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(self.comm)
         ksp.setOperators(self.A)
         pc = ksp.getPC()
-        if self.kind in ("mumps", "petsc-lu"):
+        if self.kind in ("mumps", "mumps-ldlt", "petsc-lu"):
             ksp.setType("preonly")
-            pc.setType("lu")
-            if self.kind == "mumps":
+            pc.setType("cholesky" if self.kind == "mumps-ldlt" else "lu")
+            if self.kind != "petsc-lu":
                 pc.setFactorSolverType("mumps")
                 if self.null_pivots:
                     pc.setFactorSetUpSolverType()
@@ -57,6 +62,14 @@ class LinearSolver:
         return ksp
 
     def solve(self, A, b, du) -> bool:
+        if self.reused is not None:
+            with timed("linear_solve_calls", self.timings, "linear_solve"):
+                ok = self.reused.solve(A, b, du)
+            self.ksp = self.reused.ksp
+            self.history.append((self.reused.krylov[-1], 1 if ok else FAILED))
+            return ok
+        if self.kind == "mumps-ldlt":   # (the tangent of associated flow is symmetric)
+            A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         with timed("linear_solve_calls", self.timings, "linear_solve"):
             self.ksp.setOperators(A)
             self._iterations = 0
@@ -74,4 +87,4 @@ class LinearSolver:
             return reason > 0 and bool(np.all(np.isfinite(du.array_r)))
 
     def destroy(self) -> None:
-        self.ksp.destroy()
+        (self.reused or self.ksp).destroy()

@@ -20,6 +20,7 @@ import dataclasses
 import math
 from typing import Protocol
 
+from model.fem.line_search import merit_line_search, residual_line_search
 from model.fem.timing import timed
 
 
@@ -31,8 +32,14 @@ class NewtonSettings:
     atol: float = 1e-13
     max_iterations: int = 40
     max_step_cuts: int = 6
-    linear_solver: str = "mumps"  # mumps | petsc-lu | gmres-gamg
-    line_search_max: int = 8      # backtracking halvings per Newton iteration (0: plain Newton)
+    linear_solver: str = "mumps"  # linear.LINEAR_SOLVERS: mumps | mumps-ldlt | mumps-reuse | petsc-lu | gmres-gamg
+    line_search_max: int = 8      # backtracking halvings (bisections) per Newton iteration (0: plain Newton)
+    # line_search.SEARCHES: "residual" (backtracking on ||R||) or "merit" (bisection on the sign of
+    # R(u + alpha d) . d; associated flow only, psi < phi keeps "residual")
+    line_search: str = "residual"
+    # c = 0 under gravity alone: a load step after the first starts from the converged state
+    # scaled to its load factor (sequencing.scaled_start; exact, so Newton needs no iteration)
+    homogeneous_scaling: bool = False
     # viscoplastic continuation: "on-failure" (retry a failed step), "always", or "never"
     viscous_continuation: str = "on-failure"
     # beta from viscous_schedule[0] to viscous_schedule[-1], times viscous_growth per stage
@@ -97,29 +104,30 @@ class NonlinearSystem(Protocol):
     def assemble_jacobian(self) -> None: ...
     def solve_linear(self) -> bool: ...
     def step(self, alpha: float) -> None: ...
+    # (the merit line search also reads the residual vector b and the direction du)
 
 
 def backtracking_line_search(system: NonlinearSystem, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
     """Apply u += alpha du and return (new ||R||, alpha); the residual is assembled and the
     stress scattered for the accepted step (its tangent follows when needed).
 
-    Backtracking on ||R||: alpha = 1, 1/2, ... (at most ``max_halvings`` halvings) until
-    ||R|| <= (1 - 1e-4 alpha) ||R_before||. Full Newton steps on the non-smooth Mohr-Coulomb
-    surface can cycle between elastic and plastic states; a step that does not reduce the
-    residual is shortened. Near the solution alpha = 1 is accepted, so quadratic
-    convergence is kept. Trials evaluate stresses only."""
-    alpha, taken = 1.0, 0.0
-    norm = math.inf
+    Backtracking on ||R|| (``line_search.residual_backtracking``): alpha = 1, 1/2, ... (at
+    most ``max_halvings`` halvings) until ||R|| <= (1 - 1e-4 alpha) ||R_before||. Full Newton
+    steps on the non-smooth Mohr-Coulomb surface can cycle between elastic and plastic
+    states; a step that does not reduce the residual is shortened. Near the solution
+    alpha = 1 is accepted, so quadratic convergence is kept. Trials evaluate stresses only."""
     with timed("line_search"):
-        for _ in range(max_halvings + 1):
-            system.step(alpha - taken)
-            taken = alpha
-            system.update(mode, tangent=False)
-            norm = system.assemble_residual()
-            if math.isfinite(norm) and norm <= (1 - 1e-4 * alpha) * norm_before:
-                break
-            alpha *= 0.5
-    return norm, taken
+        return residual_line_search(system, mode, norm_before, max_halvings)
+
+
+def merit_line_search_timed(system: NonlinearSystem, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
+    """``line_search.merit_line_search`` (bisection on R(u + alpha d) . d), timed as "line_search"."""
+    with timed("line_search"):
+        return merit_line_search(system, mode, norm_before, max_halvings)
+
+
+#: the line searches by scene name (``solver.line_search``)
+LINE_SEARCHES = {"residual": backtracking_line_search, "merit": merit_line_search_timed}
 
 
 def newton(system: NonlinearSystem, load: str, load_factor: float, mode, settings: NewtonSettings, *,

@@ -40,7 +40,7 @@ from model.fem import compat as fc
 from model.fem import construction, continuation, stepping, stored_state
 from model.fem.construction import SOFT_FILLER
 from model.fem.linear import LinearSolver
-from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, newton
+from model.fem.newton import LINE_SEARCHES, NewtonResult, NewtonSettings, backtracking_line_search, newton
 from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, ProbeLoad
 from model.fem.quadrature import QuadratureFields, quadrature_degree_for
 from model.fem.state import MaterialState, TrialState
@@ -225,8 +225,16 @@ class ElastoplasticSolver:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
         return newton(self, load, load_factor, mode or self.mode(), self.settings, restart=restart, rtol=rtol,
-                      max_iterations=max_iterations, stall=stall, line_search=backtracking_line_search,
+                      max_iterations=max_iterations, stall=stall, line_search=self.line_search(),
                       alphas=self.line_search_steps)
+
+    def line_search(self):
+        """The line search of ``settings.line_search``; the merit search (R . d of a convex
+        potential) only for associated flow (psi = phi), backtracking on ||R|| otherwise."""
+        associated = self.material.dilatancy_deg == self.material.friction_deg
+        if self.settings.line_search == "merit" and associated and not self.elastic_only:
+            return LINE_SEARCHES["merit"]
+        return backtracking_line_search
 
     def viscous_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The Duvaut-Lions continuation at a fixed factor, from the converged state."""

@@ -27,8 +27,10 @@ import time
 
 from mpi4py import MPI
 
+from model.fem import compat as fc
 from model.fem.continuation import dilatancy_continuation, viscous_continuation
 from model.fem.newton import NewtonResult
+from model.fem.sequencing import scaled_start
 
 
 class SolveFailed(RuntimeError):
@@ -119,8 +121,15 @@ def _first_attempt(solver, ramp: _Ramp, aim: float) -> StepRecord:
     first), then, for the two problems step cuts cannot help, Newton continued."""
     s = solver.settings
     direct, dilatancy_first, non_associated = _continuation_requests(solver)
+    reached = solver.reached_load_factor
     if direct or dilatancy_first:
         result = NewtonResult(False, 0, [], "continuation requested")
+    elif ramp.homogeneous and s.homogeneous_scaling and reached > 0.0:
+        # c = 0 under gravity alone: the converged state scaled to aim is the solution
+        # (sequencing.scaled_start); Newton from there checks it (and corrects round-off)
+        solver.u.x.array[:] = scaled_start(solver.u_saved, reached, aim)
+        fc.update_ghosts(solver.u)
+        result = solver.newton(aim, load=ramp.load, restart=False)
     else:
         result = solver.newton(aim, load=ramp.load, stall=s.stall_iterations if non_associated else 0)
     record = _record(aim, result, ramp.load)

@@ -107,6 +107,7 @@ def newton_from_scene(scene: dict) -> NewtonSettings:
     s = scene["solver"]
     return NewtonSettings(rtol=s["rtol"], atol=s["atol"], max_iterations=s["max_iterations"],
                           max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"],
+                          line_search=s["line_search"], homogeneous_scaling=s["homogeneous_scaling"],
                           viscous_continuation=s["viscous_continuation"],
                           dilatancy_continuation=s["dilatancy_continuation"],
                           stall_iterations=s["stall_iterations"])

@@ -54,6 +54,10 @@ def _finite(x):
 
 # (type, check, requirement text); None check = any value of the type
 CONTINUATION_MODES = ("on-failure", "always", "never")
+#: solver.linear_solver and solver.line_search values (model.fem.linear.LINEAR_SOLVERS and
+#: model.fem.newton.LINE_SEARCHES implement them; a test checks that the names agree)
+LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg")
+LINE_SEARCHES = ("residual", "merit")
 SCHEMA: dict[str, dict[str, tuple]] = {
     "geometry": {
         "slope_deg": (float, lambda x: 0 < x < 90, "an angle in (0, 90) degrees"),
@@ -85,7 +89,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "atol": (float, lambda x: x >= 0 and _finite(x), ">= 0"),
         "max_iterations": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
         "max_step_cuts": (int, lambda x: 0 <= x <= 30, "an integer in [0, 30]"),
-        "linear_solver": (str, lambda x: x in ("mumps", "petsc-lu", "gmres-gamg"), "mumps, petsc-lu or gmres-gamg"),
+        "linear_solver": (str, lambda x: x in LINEAR_SOLVERS, "mumps, mumps-ldlt, mumps-reuse, petsc-lu or gmres-gamg"),
+        "line_search": (str, lambda x: x in LINE_SEARCHES, "residual or merit"),
+        "homogeneous_scaling": (bool, None, "true or false"),
         "viscous_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "dilatancy_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "stall_iterations": (int, lambda x: 0 <= x <= 1000, "an integer in [0, 1000]"),
@@ -146,7 +152,8 @@ DEFAULTS = {
     "material": {"E": 1000.0, "nu": 0.3, "cohesion": 0.0, "friction_deg": 30.0, "dilatancy_deg": 30.0},
     "loading": {"steps": 5, "unit_weight": 1.0},
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
-               "linear_solver": "mumps", "viscous_continuation": "on-failure",
+               "linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False,
+               "viscous_continuation": "on-failure",
                "dilatancy_continuation": "on-failure", "stall_iterations": 10},
     "base": {"condition": "rough", "segments": 0},
     "outputs": {"fields": True, "stress_qp": True, "wedge": True},
@@ -190,7 +197,13 @@ MEANINGS = {
     "solver.atol": "Newton: absolute residual tolerance (see solver.rtol)",
     "solver.max_iterations": "Newton iterations per load step",
     "solver.max_step_cuts": "step halvings allowed before the solve stops",
-    "solver.linear_solver": "linear solver of each Newton iteration",
+    "solver.linear_solver": "linear solver of each Newton iteration: MUMPS LU, MUMPS LDL^T (symmetric tangent: "
+                            "psi = phi only), the last MUMPS LU reused as FGMRES preconditioner, PETSc LU, "
+                            "GMRES with algebraic multigrid",
+    "solver.line_search": "Newton line search: backtracking on ||R||, or bisection on the sign of R(u + a d) . d "
+                          "(the slope of the convex potential; psi = phi, else backtracking)",
+    "solver.homogeneous_scaling": "c = 0 under gravity alone: start each later load step from the converged state "
+                                  "scaled to its load factor (exact; no Newton iteration needed)",
     "solver.viscous_continuation": "the Duvaut-Lions viscoplastic continuation of a failing step",
     "solver.dilatancy_continuation": "the continuation in psi from phi down of a failing step (psi < phi)",
     "solver.stall_iterations": "abandon a Newton attempt whose residual has not halved in this many "
@@ -566,6 +579,10 @@ def _cross_checks(scene: dict) -> None:
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")
+    if scene["solver"]["linear_solver"] == "mumps-ldlt" and material["dilatancy_deg"] != material["friction_deg"]:
+        raise SceneError(f"solver.linear_solver = 'mumps-ldlt' needs a symmetric tangent: material.dilatancy_deg = "
+                         f"{material['dilatancy_deg']!r} differs from material.friction_deg = "
+                         f"{material['friction_deg']!r} (use mumps or mumps-reuse)")
     if "domain" not in scene and material["cohesion"] == 0 and geometry["slope_deg"] > material["friction_deg"] + 1e-12:
         raise SceneError(
             f"geometry.slope_deg = {geometry['slope_deg']!r} exceeds material.friction_deg = "
