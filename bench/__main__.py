@@ -3,7 +3,8 @@ and the PNG plots, print the headline ratios.
 
 Stages (default: all, in this order): ``default`` (1a-1c: throughput, Newton split,
 plastic vs elastic on both default scenes), ``scaling`` (1d), ``mpi`` (1e), ``accuracy``
-(2), ``targets`` (4), ``plots``. QUICK mode (``BENCH_QUICK=1`` or ``--quick``; ``make
+(2), ``targets`` (4), ``strategies`` (issue 16: solver strategies side by side and their
+cost targets), ``plots``. QUICK mode (``BENCH_QUICK=1`` or ``--quick``; ``make
 bench QUICK=1``) uses small meshes and fewer levels and writes to bench/results/quick/.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ import os
 import sys
 import time
 
-STAGES = ("default", "scaling", "mpi", "accuracy", "targets", "plots")
+STAGES = ("default", "scaling", "mpi", "accuracy", "targets", "strategies", "plots")
 
 
 def run_stage(stage: str, quick_mode: bool) -> None:
@@ -43,6 +44,9 @@ def run_stage(stage: str, quick_mode: bool) -> None:
         # BENCH_TARGET_CASES=repose-psi0,... runs some cases (merged into targets.json);
         # BENCH_TARGET_REPLICA=0 skips the step-cut replay check
         targets(1500 if q else 20000, replica=os.environ.get("BENCH_TARGET_REPLICA", "1") != "0")
+    elif stage == "strategies":
+        from .strategies import study
+        study()
     elif stage == "plots":
         from .plots import save_all
         save_all()

@@ -27,6 +27,7 @@ from petsc4py import PETSc
 
 from .common import Problem, fit_exponent, median, mesh_overrides, quick, say, write_json
 from .perf import scale_for_cells
+from .targets import strategy_targets
 
 #: configurations: NewtonSettings fields changed from today's (line search on ||R||, MUMPS LU, each
 #: step from the converged state); the last one is the new default of the pile scenes
@@ -82,7 +83,10 @@ def _record(solvers, seconds, factorisations, converged, failure) -> dict:
             "iterations": int(sum(r.iterations for s in solvers for r in s.steps)),
             "finest_iterations": int(sum(r.iterations for r in finest.steps)),
             "backtracked": int(sum(a < 1.0 for s in solvers for a in s.line_search_steps)),
-            "line_search_steps": int(sum(len(s.line_search_steps) for s in solvers))}
+            "line_search_steps": int(sum(len(s.line_search_steps) for s in solvers)),
+            # the solve's time split (ElastoplasticSolver.timings, summed over the levels)
+            "timings": {k: float(sum(s.timings.as_dict()[k] for s in solvers))
+                        for k in ("assembly", "linear_solve", "constitutive_update", "total")}}
 
 
 def plain_solve(pr: Problem, config: dict) -> tuple[dict, np.ndarray]:
@@ -207,7 +211,14 @@ def study(cases=None) -> dict:
                 else None
         case["kept"] = _kept(case)
         out["cases"][label] = case
+        out["targets"] = strategy_targets(out)
         write_json("strategies", out)
+    for key, t in out["targets"].items():
+        if "met" in t:
+            say(f"strategy target {'met' if t['met'] else 'FAILED' if t['met'] is False else 'not measured'}: "
+                f"{t['label']}: {t['measured']} (limit {t['limit']:g})")
+        else:
+            say(f"strategy cost reported: {t['label']}: today {t['today']}, default {t['default']}")
     return out
 
 

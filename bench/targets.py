@@ -269,3 +269,61 @@ def targets(target_cells=None, replica=True, cases=None) -> dict:
         out["step_cut_replica"] = None
     write_json("targets", out)
     return out
+
+
+# ------------------------------------------------------------------ issue 16
+#: issue 16's cost targets, evaluated on the strategy study (``bench.strategies``)
+STRATEGY_LIMITS = {"repose_cost_in_elastic_solves": 8.0, "finest_iteration_exponent": 0.1,
+                   "below_repose_cost_in_elastic_solves": 5.0, "speedup_at_largest_repose_level": 10.0}
+REPOSE_CASE, BELOW_CASE, NON_ASSOCIATED_CASE = "at repose, c = 0", "below repose, c = 0", "below repose, psi = 0"
+
+
+def strategy_targets(study: dict) -> dict:
+    """Issue 16's targets for the new default configuration (``study["default"]``), each
+    {"measured", "limit", "met"} (met None when not measured), and the psi < phi cost:
+
+    * at repose (psi = phi, c = 0): the complete solve on the two largest levels costs at
+      most 8 elastic solves;
+    * the finest-level Newton iterations do not grow with the mesh there: log-log
+      exponent over all levels at most 0.1;
+    * below repose (c = 0): at most 5 elastic solves (largest level);
+    * today's configuration against the default, side by side on the largest level at
+      repose: at least 10 times faster (ratio of the two costs);
+    * psi < phi (below repose, psi = 0): the default's cost, reported (no limit)."""
+    default, L = study["default"], STRATEGY_LIMITS
+    cases = study["cases"]
+    out = {}
+
+    def target(key, measured, label):
+        met = None if measured is None else bool(measured <= L[key]) if key != "speedup_at_largest_repose_level" \
+            else bool(measured >= L[key])
+        out[key] = {"label": label, "measured": measured, "limit": L[key], "met": met}
+
+    def cost(case, level, name):
+        run = case["levels"][level]["configs"].get(name)
+        return run["cost_in_elastic_solves"] if run and run["converged"] else None
+
+    repose = cases.get(REPOSE_CASE)
+    if repose:
+        for level in range(max(0, len(repose["levels"]) - 2), len(repose["levels"])):
+            cells = repose["levels"][level]["cells"]
+            target("repose_cost_in_elastic_solves", cost(repose, level, default),
+                   f"at repose, psi = phi, c = 0, {cells} cells: elastic solves of the complete solve")
+            out[f"repose_cost_{cells}"] = out.pop("repose_cost_in_elastic_solves")
+        fit = (repose.get("iteration_exponent") or {}).get(default)
+        target("finest_iteration_exponent", fit["exponent"] if fit else None,
+               f"at repose: log-log exponent of the finest-level Newton iterations over "
+               f"{repose['levels'][0]['cells']}-{repose['levels'][-1]['cells']} cells")
+        today, new = cost(repose, -1, "today"), cost(repose, -1, default)
+        target("speedup_at_largest_repose_level", today / new if today and new else None,
+               f"at repose, {repose['levels'][-1]['cells']} cells: today's cost / the default's")
+    below = cases.get(BELOW_CASE)
+    if below:
+        target("below_repose_cost_in_elastic_solves", cost(below, -1, default),
+               f"below repose, c = 0, {below['levels'][-1]['cells']} cells: elastic solves")
+    na = cases.get(NON_ASSOCIATED_CASE)
+    if na:
+        out["non_associated_cost"] = {"label": f"below repose, psi = 0, {na['levels'][-1]['cells']} cells "
+                                               "(reported)", "today": cost(na, -1, "today"),
+                                      "default": cost(na, -1, default)}
+    return out
