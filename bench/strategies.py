@@ -49,9 +49,9 @@ SEQUENCING_LEVELS = 1
 #: cases: label -> (scene, overrides, configurations measured, mesh levels: full, QUICK)
 CASES = {
     "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
-    "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT], ([20000], [2500])),
+    "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT], ([20000], [1200])),
     "below repose, c = 0": ("below-repose", [], ["today", "scaled start + merit line search", DEFAULT],
-                            ([20000], [2500])),
+                            ([20000], [1200])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT], ([5000], [1200])),
 }
 #: the largest level on which every configuration runs (above it only today's and the default)

@@ -168,7 +168,7 @@ STRATEGIES = {
     "scaled start": {"homogeneous_scaling": True},
     "merit line search": {"line_search": "merit"},
     "LDLT": {"linear_solver": "mumps-ldlt"},
-    "LU reuse": {"linear_solver": "mumps-reuse"},
+    "factorisation reuse": {"linear_solver": "mumps-reuse"},
 }
 
 

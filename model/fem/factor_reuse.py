@@ -83,7 +83,7 @@ class ReusedFactorisation:
         """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x.
         ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton)."""
         eta = self.forcing(b.norm() if residual_norm is None else residual_norm)
-        if self.settings.cholesky:
+        if self.settings.cholesky:   # (LDL^T reads one triangle: the tangent must be symmetric)
             A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         pc = self.ksp.getPC()
         ok, iterations = False, 0

@@ -6,8 +6,9 @@ the filler can have every point at the cone apex (zero tangent); the residual te
 decides what is accepted. ``mumps-ldlt``: MUMPS LDL^T of the symmetric tangent
 (associated flow, psi = phi; the matrix is flagged symmetric, so it must be).
 ``mumps-reuse``: FGMRES preconditioned by the last MUMPS LU, refactorised only when the
-old factors no longer serve, with Eisenstat-Walker forcing (``factor_reuse``). ``gmres-gamg``: GMRES preconditioned by algebraic multigrid
-(the non-associated tangent is non-symmetric: GMRES, never CG).
+old factors no longer serve, with Eisenstat-Walker forcing (``factor_reuse``); LDL^T
+factors instead when the caller says the tangent is ``symmetric`` (psi = phi). ``gmres-gamg``: GMRES preconditioned by
+algebraic multigrid (the non-associated tangent is non-symmetric: GMRES, never CG).
 
 The factorisation runs in ``KSP.setUp`` (timer "factorisation"), the triangular solves in
 ``KSP.solve`` (timer "linear_solve_calls"). A failed factorisation (e.g. MUMPS on a
@@ -20,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from petsc4py import PETSc
 
-from model.fem.factor_reuse import ReusedFactorisation
+from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings
 from model.fem.timing import Timings, timed
 
 #: the linear solvers a scene may name (``solver.linear_solver``)
@@ -31,13 +32,14 @@ FAILED = -99
 class LinearSolver:
     """``solve(A, b, du)``: du = A^-1 b, True when it succeeded with a finite result."""
 
-    def __init__(self, comm, A, kind: str, null_pivots: bool, timings: Timings):
+    def __init__(self, comm, A, kind: str, null_pivots: bool, timings: Timings, symmetric: bool = False):
         if kind not in LINEAR_SOLVERS:
             raise ValueError(f"unknown linear solver {kind!r}")
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
-        self.reused = ReusedFactorisation(comm, null_pivots=null_pivots) if kind == "mumps-reuse" else None
+        self.reused = (ReusedFactorisation(comm, ReuseSettings(cholesky=symmetric), null_pivots=null_pivots)
+                       if kind == "mumps-reuse" else None)
         self.ksp = self.reused.ksp if self.reused else self._make_ksp()
 
     def _make_ksp(self):

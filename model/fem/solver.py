@@ -106,8 +106,11 @@ class ElastoplasticSolver:
                       probe=probe, construction=self.construction)
         self.problem = DiscreteProblem(domain, facet_tags, self.V, self.u, self.fields, dirichlet, loads,
                                        degree, self.timings, self.counters)
+        # (the tangent is symmetric for associated flow, psi = phi: C, the consistent
+        # tangent, the filler, the apex stiffness and the Duvaut-Lions blend all are)
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
-                                   null_pivots=self.construction, timings=self.timings)
+                                   null_pivots=self.construction, timings=self.timings,
+                                   symmetric=material.dilatancy_deg == material.friction_deg)
 
     # ----------------------------------------------------- problem, by its old names
     gravity = property(lambda self: self.problem.loads.gravity)

@@ -198,7 +198,8 @@ MEANINGS = {
     "solver.max_iterations": "Newton iterations per load step",
     "solver.max_step_cuts": "step halvings allowed before the solve stops",
     "solver.linear_solver": "linear solver of each Newton iteration: MUMPS LU, MUMPS LDL^T (symmetric tangent: "
-                            "psi = phi only), the last MUMPS LU reused as FGMRES preconditioner, PETSc LU, "
+                            "psi = phi only), the last MUMPS factorisation reused as FGMRES preconditioner (LDL^T for "
+                            "psi = phi, else LU), PETSc LU, "
                             "GMRES with algebraic multigrid",
     "solver.line_search": "Newton line search: backtracking on ||R||, or bisection on the sign of R(u + a d) . d "
                           "(the slope of the convex potential; psi = phi, else backtracking)",
@@ -579,8 +580,9 @@ def _cross_checks(scene: dict) -> None:
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")
-    if scene["solver"]["linear_solver"] == "mumps-ldlt" and material["dilatancy_deg"] != material["friction_deg"]:
-        raise SceneError(f"solver.linear_solver = 'mumps-ldlt' needs a symmetric tangent: material.dilatancy_deg = "
+    kind = scene["solver"]["linear_solver"]
+    if kind == "mumps-ldlt" and material["dilatancy_deg"] != material["friction_deg"]:
+        raise SceneError(f"solver.linear_solver = {kind!r} needs a symmetric tangent: material.dilatancy_deg = "
                          f"{material['dilatancy_deg']!r} differs from material.friction_deg = "
                          f"{material['friction_deg']!r} (use mumps or mumps-reuse)")
     if "domain" not in scene and material["cohesion"] == 0 and geometry["slope_deg"] > material["friction_deg"] + 1e-12:
