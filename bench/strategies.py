@@ -15,7 +15,9 @@ Mesh sequencing (:func:`sequenced_solve`) solves the scene on ``SEQUENCING_LEVEL
 coarser meshes (every size doubled per level) first; for c = 0 under gravity alone one
 load step at the full load is the whole ramp (the problem is homogeneous of degree 1), the
 coarse displacement interpolated by point evaluation (``model.fem.sequencing``) is the
-finer level's start, and the finest level's solution is the result.
+finer level's start (Newton at load factor 1; points at the cone's apex get
+``apex_jacobian_stiffness`` C in the Jacobian, the residual is exact), and the finest
+level's solution is the result.
 """
 from __future__ import annotations
 
@@ -111,6 +113,7 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
     solution interpolated by point evaluation."""
     from model.fem.sequencing import interpolate_by_points
     from model.fem.solver import SolveFailed
+    from model.fem.update import UpdateMode
     before = _factorisations()
     solvers, seconds, converged, failure = [], 0.0, True, None
     for level, problem in enumerate([*coarse, pr]):
@@ -123,7 +126,11 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
                 converged, failure = False, str(exc)
         else:
             interpolate_by_points(solvers[-1].u, s.u)
-            result = s.newton(1.0, restart=False)
+            # (points the interpolant returns to the cone's apex have a zero exact tangent; as
+            # in the dilatancy continuation they get apex_jacobian_stiffness C in the Jacobian
+            # only, the residual stays exact)
+            mode = UpdateMode(s.material, apex_jacobian_stiffness=s.settings.apex_jacobian_stiffness)
+            result = s.newton(1.0, restart=False, mode=mode)
             s.steps.append(result)
             if result.converged:
                 s.commit()
