@@ -9,7 +9,8 @@ load of a shared machine cancels). Counted per solve: Newton iterations of every
 of every level for mesh sequencing), numeric factorisations (PETSc events MatLUFactorNum
 and MatCholFctrNum), line-search trials that took alpha < 1, and the relative difference
 of the final displacement from today's configuration's (the "same answer" check: a
-strategy is kept only when it is faster and this is below ``SAME_ANSWER``).
+strategy is kept only when it is faster than the configuration it adds to, ``BASE``, and
+this is below ``SAME_ANSWER``).
 
 Mesh sequencing (:func:`sequenced_solve`) solves the scene on ``SEQUENCING_LEVELS``
 coarser meshes (every size doubled per level) first; for c = 0 under gravity alone one
@@ -45,6 +46,10 @@ CONFIGS = {
                                  "linear_solver": "mumps-reuse", "sequencing": True},
 }
 DEFAULT = "new default"
+#: what each configuration adds to: it is kept when it is faster than this one (and gives today's answer)
+BASE = {"scaled start": "today", "scaled start + merit line search": "scaled start",
+        "scaled start + merit + LDLT": "scaled start + merit line search",
+        "new default": "scaled start + merit line search", "new default + sequencing": "new default"}
 #: a kept strategy's final displacement differs from today's by at most this (relative, l2)
 SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1
@@ -56,8 +61,8 @@ CASES = {
                             ([20000], [1200])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT], ([5000], [1200])),
 }
-#: the largest level on which every configuration runs (above it only today's and the default)
-ALL_CONFIGS_UP_TO = 20000
+#: the largest level on which every configuration runs (above it only today's and the default): full, QUICK
+ALL_CONFIGS_UP_TO = (20000, 2500)
 
 
 def _factorisations() -> int:
@@ -183,18 +188,23 @@ def _level(scene, extra, cells, configs) -> dict:
 
 
 def _kept(case: dict) -> dict:
-    """Per configuration: faster than today's and the same answer, on every level."""
+    """Per configuration: faster than the one it adds to (``BASE``; the base's own base
+    where the base was not run) on every level where both ran, and today's answer."""
     kept = {}
     for name in CONFIGS:
-        runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
-        if not runs or name == "today":
+        if name == "today":
             continue
-        today = [lv["configs"]["today"] for lv in case["levels"] if name in lv["configs"]]
-        faster = all(r["converged"] and r["cost_in_elastic_solves"] < t["cost_in_elastic_solves"]
-                     for r, t in zip(runs, today))
+        base = BASE[name]
+        while base != "today" and not any(base in lv["configs"] for lv in case["levels"]):
+            base = BASE[base]
+        pairs = [(lv["configs"][name], lv["configs"][base]) for lv in case["levels"]
+                 if name in lv["configs"] and base in lv["configs"]]
+        if not pairs:
+            continue
+        faster = all(r["converged"] and r["cost_in_elastic_solves"] < b["cost_in_elastic_solves"] for r, b in pairs)
         same = all(r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER
-                   for r in runs)
-        kept[name] = {"faster": faster, "same_answer": same, "kept": faster and same}
+                   for r, _ in pairs)
+        kept[name] = {"against": base, "faster": faster, "same_answer": same, "kept": faster and same}
     return kept
 
 
@@ -208,7 +218,7 @@ def study(cases=None) -> dict:
             continue
         case = {"scene": scene, "overrides": extra, "levels": []}
         for cells in levels[1] if q else levels[0]:
-            names = configs if cells <= (ALL_CONFIGS_UP_TO if not q else 10 ** 9) else \
+            names = configs if cells <= ALL_CONFIGS_UP_TO[q] else \
                 [n for n in configs if n in ("today", DEFAULT)]
             case["levels"].append(_level(scene, extra, cells, names))
         for name in configs:
