@@ -38,8 +38,13 @@ TIMERS = {
 }
 
 
+class _Record:
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
 @dataclasses.dataclass
-class Timings:
+class Timings(_Record):
     """Wall seconds of one solver: assembly (residual and Jacobian), linear solve
     (factorisation and triangular solves), constitutive update (strain, return map,
     tangent, scatter), and the total of its load-stepping loops."""
@@ -48,12 +53,9 @@ class Timings:
     constitutive_update: float = 0.0
     total: float = 0.0
 
-    def as_dict(self):
-        return dataclasses.asdict(self)
-
 
 @dataclasses.dataclass
-class Counters:
+class Counters(_Record):
     """What the solver actually computed: the evidence that an effect switched off
     removes its work (tests read these, never timings)."""
     return_map_points: int = 0      # quadrature points sent through the Mohr-Coulomb return map
@@ -62,9 +64,6 @@ class Counters:
     residual_assemblies: int = 0
     jacobian_assemblies: int = 0
     linear_solves: int = 0
-
-    def as_dict(self):
-        return dataclasses.asdict(self)
 
 
 @contextlib.contextmanager
