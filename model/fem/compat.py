@@ -218,6 +218,12 @@ def dirichlet_bc_zero(V, dofs):
     return fem.dirichletbc(PETSc.ScalarType(0), dofs, V)
 
 
+def dirichlet_bc_value(V, dofs, value):
+    """Dirichlet condition u = ``value`` (a Constant, read at every assembly: change its
+    ``.value`` to move the support) on the given (sub-)space dofs."""
+    return fem.dirichletbc(value, dofs, V)
+
+
 def locate_facet_dofs(V, facets) -> np.ndarray:
     return fem.locate_dofs_topological(V, 1, facets)
 

@@ -31,17 +31,41 @@ from model.fem.quadrature import QuadratureFields, strain4, virtual_strain4
 from model.fem.timing import Counters, Timings, timed
 
 
+@dataclasses.dataclass(frozen=True)
+class PrescribedDisplacement:
+    """Displacement control of a rigid plate: u = mu * ``amplitude`` * t on every node of
+    the facets tagged ``facet_tags`` (both components; t = ``direction``, a unit vector in
+    the FE frame, y up; mu the probe factor), so the plate moves as one body, without
+    slip. Nodes shared with a homogeneous support keep that support (it is listed first).
+    The force the plate exerts on the body is :meth:`DiscreteProblem.reaction`."""
+    name: str
+    facet_tags: tuple
+    direction: tuple
+    amplitude: float = 1.0
+
+    def __post_init__(self):
+        t = np.asarray(self.direction, dtype=float)
+        if t.shape != (2,) or not np.all(np.isfinite(t)) or abs(np.hypot(*t) - 1.0) > 1e-12:
+            raise ValueError(f"prescribed displacement {self.name!r}: direction must be a unit vector (tx, ty), "
+                             f"got {self.direction!r}")
+        if not (np.isfinite(self.amplitude) and self.amplitude != 0.0):
+            raise ValueError(f"prescribed displacement {self.name!r}: amplitude must be finite and non-zero, "
+                             f"got {self.amplitude!r}")
+
+
 @dataclasses.dataclass
 class ProbeLoad:
-    """A second, independently ramped load (the probe factor), added to a converged state:
-    surface tractions ``[(facet tags, t(x, n) -> ufl vector)]`` and/or a body force
-    ``b(x) -> ufl vector`` per unit volume. Both are in the FE frame (y up, tension
-    positive) and are multiplied by the probe factor."""
+    """A second, independently ramped load (the probe factor mu), added to a converged
+    state: surface tractions ``[(facet tags, t(x, n) -> ufl vector)]``, a body force
+    ``b(x) -> ufl vector`` per unit volume, and/or prescribed plate displacements
+    (:class:`PrescribedDisplacement`, u = mu amplitude t). All in the FE frame (y up,
+    tension positive), all multiplied by mu."""
     tractions: list = dataclasses.field(default_factory=list)
     body_force: Callable | None = None
+    displacements: list = dataclasses.field(default_factory=list)
 
     def __bool__(self):
-        return bool(self.tractions) or self.body_force is not None
+        return bool(self.tractions) or self.body_force is not None or bool(self.displacements)
 
 
 @dataclasses.dataclass
@@ -85,6 +109,7 @@ class DiscreteProblem:
         self.probe = loads.probe
         self._compile_forms(degree)
         self.bcs, self.dirichlet_dofs = self._make_bcs(supports)
+        self.prescribed = self._make_prescribed(self.probe.displacements if self.probe is not None else [])
         self.A = fc.create_matrix(self.form_jacobian)
         self.b = fc.create_vector(self.form_residual)
         self.du = self.A.createVecRight()
@@ -161,6 +186,51 @@ class DiscreteProblem:
                 dirichlet_dofs.append((comp, spec, dofs))
         return bcs, dirichlet_dofs
 
+    def _make_prescribed(self, specs) -> list:
+        """Per prescribed displacement and component: (spec, component, dofs, the Constant
+        holding mu amplitude t_component); the dofs exclude those of homogeneous supports."""
+        prescribed = []
+        for spec in specs:
+            facets = fc.facets_with_tags(self.facet_tags, spec.facet_tags)
+            for comp in (0, 1):
+                sub = fc.sub_space(self.V, comp)
+                held = [d for c, _, d in self.dirichlet_dofs if c == comp]
+                dofs = fc.locate_facet_dofs(sub, facets)
+                if held:
+                    dofs = np.setdiff1d(dofs, np.concatenate(held)).astype(dofs.dtype)
+                value = fc.Constant(self.domain, PETSc.ScalarType(0.0))
+                prescribed.append((spec, comp, dofs, value))
+        self.bcs_homogeneous = list(self.bcs)
+        self.bcs = self.bcs + [fc.dirichlet_bc_value(fc.sub_space(self.V, comp), dofs, value)
+                               for _, comp, dofs, value in prescribed]
+        return prescribed
+
+    def _set_prescribed_values(self) -> None:
+        """The prescribed plate displacements at the current probe factor."""
+        mu = float(self.probe_factor.value)
+        for spec, comp, _, value in self.prescribed:
+            value.value = mu * spec.amplitude * spec.direction[comp]
+
+    def support_dofs(self, component: int) -> np.ndarray:
+        """Every supported dof of ``component``: homogeneous supports and plates (each once)."""
+        parts = [d for c, _, d in self.dirichlet_dofs if c == component]
+        parts += [d for _, c, d, _ in self.prescribed if c == component]
+        return np.unique(np.concatenate(parts)) if parts else np.empty(0, dtype=np.int32)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """[Fx, Fy]: the force the plate ``name`` (a :class:`PrescribedDisplacement`)
+        exerts on the body at the current state, FE frame (y up): the residual without
+        supports summed over the plate's dofs."""
+        chosen = [(comp, dofs) for spec, comp, dofs, _ in self.prescribed if spec.name == name]
+        if not chosen:
+            raise ValueError(f"no prescribed displacement named {name!r}")
+        b = self.unconstrained_residual()
+        n_owned = self._n_owned()
+        local = np.zeros(2)
+        for comp, dofs in chosen:
+            local[comp] += float(b.array_r[dofs[dofs < n_owned]].sum())
+        return self.comm.allreduce(local, op=MPI.SUM)
+
     # ------------------------------------------------------------------ loads
     def factor(self, load: str):
         """The Constant of the load factor ``load`` ("main": lambda, "probe": mu)."""
@@ -173,7 +243,10 @@ class DiscreteProblem:
         for vec, form in ((self.external_unit, self.form_external_unit),
                           (self.external_probe_unit, self.form_external_probe)):
             if form is not None:
-                fc.assemble_residual_into(vec, form, self.form_jacobian, self.bcs)
+                fc.assemble_residual_into(vec, form, self.form_jacobian, self.bcs_homogeneous)
+                for _, _, dofs, _ in self.prescribed:   # (a plate's rows carry its displacement, no load)
+                    with vec.localForm() as local:
+                        local.array[dofs] = 0.0
         self.external_unit_norm = self.external_unit.norm()
 
     def external_norm(self) -> float:
@@ -190,9 +263,17 @@ class DiscreteProblem:
 
     # --------------------------------------------------------------- assembly
     def assemble_residual(self) -> float:
-        """R(u) into ``b`` (Dirichlet rows zero) from the scattered stress; returns ||R||."""
+        """R(u) into ``b`` from the scattered stress; returns ||R||. Rows of homogeneous
+        supports are zero; rows of a prescribed displacement hold u - g (zero once the
+        iterate satisfies it), with the lifting J_fb (g - u) on the free rows, so that the
+        Newton correction there is g - u and the later corrections are homogeneous."""
         with timed("residual_assembly", self.timings, "assembly"):
-            fc.assemble_residual_into(self.b, self.form_residual, self.form_jacobian, self.bcs)
+            if self.prescribed:
+                # rows of a plate: u - g (the Newton correction there is g - u); lifting J (g - u)
+                self._set_prescribed_values()
+                fc.assemble_residual_into(self.b, self.form_residual, self.form_jacobian, self.bcs, x=self.u.vector)
+            else:
+                fc.assemble_residual_into(self.b, self.form_residual, self.form_jacobian, self.bcs)
             if self.fixed_nodal_load is not None:
                 self.b.axpy(-1.0, self.fixed_nodal_load)
             self.counters.residual_assemblies += 1
@@ -254,12 +335,15 @@ class DiscreteProblem:
         chosen = [i for i, (comp, spec, _) in enumerate(self.dirichlet_dofs)
                   if spec.name == name and (component is None or comp == component)]
         released = [self.dirichlet_dofs[i] for i in chosen]
+        if not released and any(spec.name == name for spec, *_ in self.prescribed):
+            raise ValueError(f"{name!r} is a prescribed displacement: it cannot be released")
         if not released:
             raise ValueError(f"no support named {name!r}" + ("" if component is None else f" in component {component}"))
         reaction = self.unconstrained_residual()
         n_owned = self._n_owned()
         self.dirichlet_dofs = [e for i, e in enumerate(self.dirichlet_dofs) if i not in chosen]
-        self.bcs = [bc for i, bc in enumerate(self.bcs) if i not in chosen]
+        self.bcs_homogeneous = [bc for i, bc in enumerate(self.bcs_homogeneous) if i not in chosen]
+        self.bcs = self.bcs_homogeneous + self.bcs[len(self.bcs_homogeneous) + len(chosen):]
         still_supported = np.zeros(reaction.getLocalSize(), dtype=bool)
         for _, _, dofs in self.dirichlet_dofs:   # e.g. a segment's end vertex shared with the base
             still_supported[np.asarray(dofs)[np.asarray(dofs) < n_owned]] = True

@@ -41,14 +41,15 @@ from model.fem import construction, continuation, stepping, stored_state
 from model.fem.construction import SOFT_FILLER
 from model.fem.linear import LinearSolver
 from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, newton
-from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, ProbeLoad
+from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
 from model.fem.quadrature import QuadratureFields, quadrature_degree_for
 from model.fem.state import MaterialState, TrialState
 from model.fem.stepping import SolveFailed, StepRecord
 from model.fem.timing import Counters, Timings, timed
 from model.fem.update import UpdateMode, partly_placed, plastic_stress, plastic_tangent, trial_stress
 
-__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad", "SolveFailed",
+__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad",
+           "PrescribedDisplacement", "SolveFailed",
            "StepRecord", "UpdateMode", "quadrature_degree_for", "SOFT_FILLER"]
 
 
@@ -304,6 +305,10 @@ class ElastoplasticSolver:
         positive): the residual without supports summed there; it equals the weight only
         if the free-dof residual vanishes, so it checks the converged state."""
         return self.problem.reaction_sum(base_dofs_y)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """[Fx, Fy] the prescribed-displacement plate ``name`` exerts on the body (FE frame)."""
+        return self.problem.reaction(name)
 
     def external_force_y(self) -> float:
         """Sum of the vertical external nodal forces at the current factors (y up)."""
