@@ -239,17 +239,9 @@ def test_bad_stress_input_raises():
 
 # ------------------------------------------------------------ consistent tangent
 def fd_tangent(mat, eps, h):
-    """Central differences of stress(strain) = return_map(C eps).stress."""
-    C = mat.elastic_stiffness()
-    n = eps.shape[0]
-    pert = np.einsum("n,ij->nij", h, np.eye(4))  # (n, 4 directions, 4)
-    e_all = np.concatenate([(eps[:, None, :] + pert).reshape(-1, 4), (eps[:, None, :] - pert).reshape(-1, 4)])
-    r = mat.return_map(e_all @ C.T)
-    sp = r.stress[: 4 * n].reshape(n, 4, 4)
-    sm = r.stress[4 * n :].reshape(n, 4, 4)
-    D = np.transpose((sp - sm) / (2 * h[:, None, None]), (0, 2, 1))  # D[n, i, j]
-    types = r.return_type.reshape(2, n, 4)
-    return D, types
+    """Central differences of stress(strain) = return_map(C eps).stress (model.constitutive.tangent_check)."""
+    from model.constitutive.tangent_check import central_difference_tangent
+    return central_difference_tangent(mat, eps, h)
 
 
 @pytest.mark.parametrize("mat", MATERIALS)
