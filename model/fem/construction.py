@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from model.fem import compat as fc
+import model.fem.compat as fc
 
 #: stiffness of material not yet placed (layer-by-layer construction), relative to C
 SOFT_FILLER = 1e-4

@@ -18,28 +18,28 @@ quadrature points on the elastic-plastic boundary. The Duvaut-Lions tangent (C +
 D)/(1 + beta) is elliptic only below a beta_c, so the stages past it are as hard as the
 inviscid problem. Measurements are in the book (chapter 7).
 
-State is explicit: each stage is one ``newton.newton`` call with its own update mode,
-tolerance and iteration cap; nothing on the solver is changed and restored.
+State is explicit: each stage is one ``system.newton`` call (the project's loop or SNES,
+as the settings say) with its own update mode, tolerance and iteration cap; nothing on
+the solver is changed and restored.
 """
 from __future__ import annotations
 
 import math
 from typing import Callable
 
-from model.fem.newton import NewtonResult, NewtonSettings, NonlinearSystem, newton
+from model.fem.newton import NewtonResult, NewtonSettings, NonlinearSystem
 from model.fem.update import UpdateMode
 
 
 class _Stages:
     """Runs stages (Newton attempts) and keeps their record and total iterations."""
 
-    def __init__(self, system, load, aim, settings, log, alphas):
-        self.system, self.load, self.aim, self.settings, self.log = system, load, aim, settings, log
-        self.alphas = alphas
+    def __init__(self, system, load, aim, log):
+        self.system, self.load, self.aim, self.log = system, load, aim, log
         self.records, self.total = [], 0
 
     def run(self, mode, key, value, label, **newton_args) -> NewtonResult:
-        result = newton(self.system, self.load, self.aim, mode, self.settings, alphas=self.alphas, **newton_args)
+        result = self.system.newton(self.aim, load=self.load, mode=mode, **newton_args)
         self.total += result.iterations
         record = {key: value, "iterations": result.iterations, "converged": result.converged,
                   "residual_norms": [float(n) for n in result.residual_norms]}
@@ -56,7 +56,7 @@ class _Stages:
 
 
 def viscous_continuation(system: NonlinearSystem, load: str, aim: float, material, settings: NewtonSettings,
-                         log: Callable[[str], None], alphas: list | None = None) -> NewtonResult:
+                         log: Callable[[str], None]) -> NewtonResult:
     """Duvaut-Lions continuation at the factor ``aim`` of ``load``, for ``material``.
 
     beta is raised from ``viscous_schedule[0]`` by ``viscous_growth``; each stage starts
@@ -68,7 +68,7 @@ def viscous_continuation(system: NonlinearSystem, load: str, aim: float, materia
     inviscid problem (``inviscid_attempt_iterations``, stall test on), which alone is
     accepted. Returns the result with the stage records."""
     s = settings
-    stages = _Stages(system, load, aim, s, log, alphas)
+    stages = _Stages(system, load, aim, log)
 
     def stage(beta, restart, rtol, max_iterations, stall=0):
         mode = UpdateMode(material, viscous_ratio=beta)
@@ -119,7 +119,7 @@ def viscous_continuation(system: NonlinearSystem, load: str, aim: float, materia
 
 
 def dilatancy_continuation(system: NonlinearSystem, load: str, aim: float, material, settings: NewtonSettings,
-                           log: Callable[[str], None], alphas: list | None = None) -> NewtonResult:
+                           log: Callable[[str], None]) -> NewtonResult:
     """Continuation in the dilatancy angle at the factor ``aim`` (``material``: psi < phi).
 
     psi starts at ``dilatancy_start`` (None: phi) and falls to the target in steps of at
@@ -128,7 +128,7 @@ def dilatancy_continuation(system: NonlinearSystem, load: str, aim: float, mater
     step problem for its psi to full tolerance, with the stall test; points a stage returns
     to the apex get ``apex_jacobian_stiffness`` C in the Jacobian only."""
     s = settings
-    stages = _Stages(system, load, aim, s, log, alphas)
+    stages = _Stages(system, load, aim, log)
     start = material.friction_deg if s.dilatancy_start is None else float(s.dilatancy_start)
     start = min(max(start, material.dilatancy_deg), material.friction_deg)
     psi_done, u_done = None, None

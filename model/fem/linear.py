@@ -24,12 +24,31 @@ LINEAR_SOLVERS = ("mumps", "petsc-lu", "gmres-gamg")
 FAILED = -99
 
 
+def configure_ksp(ksp, kind: str, null_pivots: bool) -> None:
+    """Set ``ksp`` up as the linear solver ``kind`` (one of :data:`LINEAR_SOLVERS`)."""
+    if kind not in LINEAR_SOLVERS:
+        raise ValueError(f"unknown linear solver {kind!r}")
+    pc = ksp.getPC()
+    if kind in ("mumps", "petsc-lu"):
+        ksp.setType("preonly")
+        pc.setType("lu")
+        if kind == "mumps":
+            pc.setFactorSolverType("mumps")
+            if null_pivots:
+                pc.setFactorSetUpSolverType()
+                factor = pc.getFactorMatrix()
+                factor.setMumpsIcntl(24, 1)
+                factor.setMumpsCntl(3, 1e-10)
+    else:
+        ksp.setType("gmres")
+        ksp.setTolerances(rtol=1e-12, atol=1e-30, max_it=2000)
+        pc.setType("gamg")
+
+
 class LinearSolver:
     """``solve(A, b, du)``: du = A^-1 b, True when it succeeded with a finite result."""
 
     def __init__(self, comm, A, kind: str, null_pivots: bool, timings: Timings):
-        if kind not in LINEAR_SOLVERS:
-            raise ValueError(f"unknown linear solver {kind!r}")
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
@@ -38,21 +57,7 @@ class LinearSolver:
     def _make_ksp(self):
         ksp = PETSc.KSP().create(self.comm)
         ksp.setOperators(self.A)
-        pc = ksp.getPC()
-        if self.kind in ("mumps", "petsc-lu"):
-            ksp.setType("preonly")
-            pc.setType("lu")
-            if self.kind == "mumps":
-                pc.setFactorSolverType("mumps")
-                if self.null_pivots:
-                    pc.setFactorSetUpSolverType()
-                    factor = pc.getFactorMatrix()
-                    factor.setMumpsIcntl(24, 1)
-                    factor.setMumpsCntl(3, 1e-10)
-        else:
-            ksp.setType("gmres")
-            ksp.setTolerances(rtol=1e-12, atol=1e-30, max_it=2000)
-            pc.setType("gamg")
+        configure_ksp(ksp, self.kind, self.null_pivots)
         ksp.setMonitor(lambda _ksp, it, _rnorm: setattr(self, "_iterations", it))
         return ksp
 

@@ -23,6 +23,29 @@ from typing import Protocol
 from model.fem.timing import timed
 
 
+#: the Newton drivers: the project's own loop, or PETSc SNES with the project's callbacks
+NONLINEAR_SOLVERS = ("newton", "snes")
+#: the option prefixes a scene may pass (``solver.petsc_options``), without the leading "-"
+OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_mumps_")
+
+
+def check_petsc_options(options) -> dict:
+    """``{name without "-": value as text}``; ValueError naming the first bad entry."""
+    out = {}
+    for key, value in dict(options).items():
+        name = str(key).lstrip("-")
+        if not name.startswith(OPTION_PREFIXES) or not name.replace("_", "").isalnum():
+            raise ValueError(f"petsc option {key!r}: only {', '.join('-' + p + '*' for p in OPTION_PREFIXES)} "
+                             f"options are passed to the solver")
+        if isinstance(value, bool):
+            value = "true" if value else "false"
+        elif not isinstance(value, (str, int, float)) or (isinstance(value, float) and not math.isfinite(value)):
+            raise ValueError(f"petsc option {key!r}: value {value!r} is not a string, integer, finite number "
+                             f"or boolean")
+        out[name] = str(value)
+    return out
+
+
 @dataclasses.dataclass
 class NewtonSettings:
     """Newton, step control and continuation settings (the scene's ``[solver]`` table and
@@ -63,8 +86,17 @@ class NewtonSettings:
     # returned to the apex during the dilatancy continuation (their exact tangent is 0, which
     # makes the tangent of a cell with all its points there singular)
     apex_jacobian_stiffness: float = 1e-3
+    # "newton": the project's loop (newton()); "snes": PETSc SNES with the same residual,
+    # Jacobian, line search and convergence test (model/fem/snes.py), plus petsc_options
+    nonlinear_solver: str = "newton"
+    # {"snes_linesearch_type": "bt", "ksp_type": ..., ...} for nonlinear_solver = "snes"
+    petsc_options: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
+        if self.nonlinear_solver not in NONLINEAR_SOLVERS:
+            raise ValueError(f"nonlinear_solver must be one of {', '.join(NONLINEAR_SOLVERS)}, "
+                             f"got {self.nonlinear_solver!r}")
+        self.petsc_options = check_petsc_options(self.petsc_options)
         # (a factor <= 1 would repeat the same beta for ever)
         if not (self.viscous_growth > 1.0 and self.viscous_min_growth > 1.0):
             raise ValueError(f"viscous_growth ({self.viscous_growth}) and viscous_min_growth "
@@ -97,6 +129,7 @@ class NonlinearSystem(Protocol):
     def assemble_jacobian(self) -> None: ...
     def solve_linear(self) -> bool: ...
     def step(self, alpha: float) -> None: ...
+    def newton(self, load_factor: float, load: str = "main", **attempt) -> "NewtonResult": ...
 
 
 def backtracking_line_search(system: NonlinearSystem, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:

@@ -26,7 +26,7 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from model.fem import compat as fc
+import model.fem.compat as fc
 from model.fem.quadrature import QuadratureFields, strain4, virtual_strain4
 from model.fem.timing import Counters, Timings, timed
 

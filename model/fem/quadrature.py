@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import ufl
 
-from model.fem import compat as fc
+import model.fem.compat as fc
 from model.fem.timing import timed
 
 

@@ -36,13 +36,17 @@ import numpy as np
 from mpi4py import MPI
 
 from model.constitutive.material import MohrCoulomb
-from model.fem import compat as fc
-from model.fem import construction, continuation, stepping, stored_state
+import model.fem.compat as fc
+import model.fem.construction as construction
+import model.fem.continuation as continuation
+import model.fem.stepping as stepping
+import model.fem.stored_state as stored_state
 from model.fem.construction import SOFT_FILLER
 from model.fem.linear import LinearSolver
 from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, newton
 from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
 from model.fem.quadrature import QuadratureFields, quadrature_degree_for
+from model.fem.snes import SnesNewton
 from model.fem.state import MaterialState, TrialState
 from model.fem.stepping import SolveFailed, StepRecord
 from model.fem.timing import Counters, Timings, timed
@@ -109,6 +113,7 @@ class ElastoplasticSolver:
                                        degree, self.timings, self.counters)
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
                                    null_pivots=self.construction, timings=self.timings)
+        self._snes_driver, self._snes_key = None, None
 
     # ----------------------------------------------------- problem, by its old names
     gravity = property(lambda self: self.problem.loads.gravity)
@@ -225,19 +230,32 @@ class ElastoplasticSolver:
                max_iterations: int | None = None, stall: int = 0, mode: UpdateMode | None = None) -> NewtonResult:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
-        return newton(self, load, load_factor, mode or self.mode(), self.settings, restart=restart, rtol=rtol,
-                      max_iterations=max_iterations, stall=stall, line_search=backtracking_line_search,
-                      alphas=self.line_search_steps)
+        attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
+                       alphas=self.line_search_steps)
+        if self.settings.nonlinear_solver == "snes":
+            return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), self.settings,
+                      line_search=backtracking_line_search, **attempt)
+
+    def _snes(self) -> SnesNewton:
+        """The SNES of the current settings (built at first use, rebuilt when the linear
+        solver or the PETSc options change)."""
+        key = (self.settings.linear_solver, tuple(sorted(self.settings.petsc_options.items())))
+        if self._snes_key != key:
+            if self._snes_driver is not None:
+                self._snes_driver.destroy()
+            self._snes_driver = SnesNewton(self, self.comm, self.problem.A, self.problem.b, key[0], self.construction,
+                                           self.settings.petsc_options, self.timings, self.counters)
+            self._snes_key = key
+        return self._snes_driver
 
     def viscous_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The Duvaut-Lions continuation at a fixed factor, from the converged state."""
-        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings,
-                                                 self.log, self.line_search_steps)
+        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def dilatancy_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The continuation in psi from phi down at a fixed factor, from the converged state."""
-        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings,
-                                                   self.log, self.line_search_steps)
+        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def commit(self) -> None:
         """Accept the current iterate as the converged state (displacement included)."""

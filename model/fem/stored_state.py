@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from model.fem import compat as fc
+import model.fem.compat as fc
 from model.fem.state import MaterialState
 
 

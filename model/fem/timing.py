@@ -19,7 +19,7 @@ import contextlib
 import dataclasses
 import time
 
-from model.fem import compat as fc
+import model.fem.compat as fc
 
 #: timer key -> the name of its dolfinx Timer (one name per timed span of the FE side)
 TIMERS = {

@@ -1,0 +1,185 @@
+"""Newton through PETSc SNES (``newtonls``): the project's residual, Jacobian and convergence
+test as callbacks, options through a prefix.
+
+The callbacks are the same pieces the project's own loop (``newton.newton``) uses, on the
+same :class:`~model.fem.newton.NonlinearSystem`:
+
+* residual F(x): x copied into u, the stress-only constitutive update of the mode, R(u)
+  assembled (PETSc's sign convention: J y = F, x_new = x - lambda y; the Dirichlet rows of
+  F are u - g, so the step there is exact);
+* Jacobian J(x): the tangent of the trial state at x completed and assembled;
+* convergence: ``newton._stop_reason`` (||F|| <= atol + rtol ||F_ext||, divergence, stall,
+  iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
+
+The named configuration :data:`PROJECT_CONFIGURATION` ("project line search") reproduces
+the project's loop: line search ``basic`` (x_new = x - y) with the project's backtracking
+on ||R|| (``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4
+alpha) ||R_before||) as a line-search pre-check that scales y; the accepted trial's
+residual is reused, so an iteration costs what it costs in the project's loop. It differs
+only in round-off from the project's loop where a step was shortened (x - alpha y against
+u + alpha du). Any ``-snes_*``, ``-ksp_*``, ``-pc_*`` or ``-mat_mumps_*`` option of
+``NewtonSettings.petsc_options`` is applied on top (``snes_linesearch_type`` other than
+basic switches the project's pre-check off and uses PETSc's line search, e.g. bt, cp, l2).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import numpy as np
+from petsc4py import PETSc
+
+from model.fem.linear import configure_ksp
+from model.fem.newton import NewtonResult, NewtonSettings, _stop_reason, check_petsc_options
+
+#: the options of the named configuration that reproduces the project's own Newton loop
+PROJECT_CONFIGURATION = {"snes_type": "newtonls", "snes_linesearch_type": "basic"}
+_ids = itertools.count()
+
+
+class SnesNewton:
+    """One PETSc SNES over ``system`` (the solver facade), reused for every Newton attempt."""
+
+    def __init__(self, system, comm, A, b, kind: str, null_pivots: bool, options: dict, timings, counters):
+        self.system, self.A, self.b, self.timings, self.counters = system, A, b, timings, counters
+        self.comm, self.kind, self.null_pivots = comm, kind, null_pivots
+        self.options = {**PROJECT_CONFIGURATION, **check_petsc_options(options)}
+        self.project_line_search = self.options["snes_linesearch_type"] == "basic"
+        self.prefix = f"sandpile_{next(_ids)}_"
+        self.F = b.duplicate()
+        self.x = system.u.vector.copy()
+        self.snes = self._build()
+
+    def _build(self):
+        """A SNES with the callbacks, the linear solver of the settings and the options."""
+        snes = PETSc.SNES().create(self.comm)
+        snes.setOptionsPrefix(self.prefix)
+        snes.setFunction(self._residual, self.F)
+        snes.setJacobian(self._jacobian, self.A)
+        snes.setConvergenceTest(self._converged)
+        configure_ksp(snes.getKSP(), self.kind, self.null_pivots)
+        if self.project_line_search:
+            snes.setLineSearchPreCheck(self._precheck)
+        db = PETSc.Options()
+        for name, value in self.options.items():
+            db[self.prefix + name] = value
+        snes.setFromOptions()
+        for name in self.options:
+            db.delValue(self.prefix + name)
+        snes.setTolerances(max_it=1000)
+        snes.setMaxFunctionEvaluations(10 ** 9)
+        return snes
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, load: str, load_factor: float, mode, settings: NewtonSettings, *, restart: bool = True,
+              rtol: float | None = None, max_iterations: int | None = None, stall: int = 0,
+              alphas: list | None = None) -> NewtonResult:
+        """A Newton attempt as ``newton.newton`` makes it (same arguments and result)."""
+        system = self.system
+        system.set_factor(load, load_factor)
+        self.run = {"mode": mode, "settings": settings, "restart": restart, "stall": stall, "alphas": alphas,
+                    "rtol": settings.rtol if rtol is None else rtol, "reason": None, "norms": [],
+                    "max_iterations": settings.max_iterations if max_iterations is None else max_iterations,
+                    "reference": system.external_norm(), "evaluated": None, "callbacks": 0.0}
+        self.snes.setTolerances(max_it=self.run["max_iterations"])
+        system.u.vector.copy(self.x)
+        t0 = time.perf_counter()
+        try:
+            self.snes.solve(None, self.x)
+        except PETSc.Error:   # e.g. MUMPS on a singular tangent: a failed attempt, a fresh SNES
+            self.run["reason"] = "linear solve failed (singular or ill-conditioned tangent)"
+            self.snes.destroy()
+            self.snes = self._build()
+        self.timings.linear_solve += max(0.0, time.perf_counter() - t0 - self.run["callbacks"])
+        self._sync_u(self.x)
+        reason = self.run["reason"] or _snes_reason(self.snes.getConvergedReason())
+        norms = self.run["norms"]
+        return NewtonResult(reason == "converged", max(len(norms) - 1, 0), norms, reason)
+
+    # -------------------------------------------------------------- callbacks
+    def _sync_u(self, x) -> bool:
+        """u = x (ghosts updated); True when u already held x."""
+        u = self.system.u
+        same = np.array_equal(u.vector.array_r, x.array_r)
+        if not same:
+            x.copy(u.vector)
+            u.x.scatter_forward()
+        return same
+
+    def _residual(self, snes, x, F):
+        t0 = time.perf_counter()
+        run, system = self.run, self.system
+        if run["restart"]:   # the first evaluation of a restart: u = u_n, the converged stress
+            run["restart"] = False
+            self._sync_u(x)
+            system.start_from_converged()
+            system.assemble_residual()
+        elif not (self._sync_u(x) and run["evaluated"] is not None
+                  and np.array_equal(run["evaluated"], x.array_r)):
+            system.update(run["mode"], tangent=False)
+            system.assemble_residual()
+        run["evaluated"] = None
+        self.b.copy(F)
+        run["callbacks"] += time.perf_counter() - t0
+
+    def _jacobian(self, snes, x, A, P):
+        t0 = time.perf_counter()
+        if not self._sync_u(x):   # (a PETSc line search may end elsewhere than its last evaluation)
+            self.system.update(self.run["mode"], tangent=True)
+        self.system.assemble_jacobian()
+        self.counters.linear_solves += 1
+        self.run["callbacks"] += time.perf_counter() - t0
+
+    def _precheck(self, x, y, *args):
+        """The project's backtracking: y scaled by the accepted alpha; the trial's residual
+        is left assembled for the residual callback (x - y is the trial itself)."""
+        t0 = time.perf_counter()
+        run, system = self.run, self.system
+        before = run["norms"][-1]
+        alpha, taken, trial = 1.0, 1.0, x.duplicate()
+        for _ in range(run["settings"].line_search_max + 1):
+            step = y.copy()
+            if alpha != 1.0:
+                step.scale(alpha)
+            x.copy(trial)
+            trial.axpy(-1.0, step)
+            self._sync_u(trial)
+            taken = alpha
+            system.update(run["mode"], tangent=False)
+            norm = system.assemble_residual()
+            if math.isfinite(norm) and norm <= (1 - 1e-4 * alpha) * before:
+                break
+            alpha *= 0.5
+        if taken != 1.0:
+            y.scale(taken)
+        if run["alphas"] is not None:
+            run["alphas"].append(taken)
+        run["evaluated"] = trial.array_r.copy()
+        run["callbacks"] += time.perf_counter() - t0
+        return taken != 1.0
+
+    def _converged(self, snes, it, norms):
+        run = self.run
+        fnorm = norms[2]
+        run["norms"].append(fnorm)
+        s = run["settings"]
+        stop = _stop_reason(fnorm, run["norms"], it, run["reference"], s.atol, run["rtol"], run["max_iterations"],
+                            run["stall"])
+        if stop is None:
+            return PETSc.SNES.ConvergedReason.ITERATING
+        run["reason"] = stop
+        return (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS if stop == "converged"
+                else PETSc.SNES.ConvergedReason.DIVERGED_DTOL)
+
+    def destroy(self) -> None:
+        self.snes.destroy()
+
+
+def _snes_reason(code: int) -> str:
+    """The text of a SNES converged reason the project's test did not set."""
+    if code == PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE:
+        return "linear solve failed (singular or ill-conditioned tangent)"
+    if code in (PETSc.SNES.ConvergedReason.DIVERGED_FNORM_NAN, PETSc.SNES.ConvergedReason.DIVERGED_LINE_SEARCH):
+        return f"non-finite residual or failed PETSc line search (SNES reason {code})"
+    return f"SNES stopped (reason {code})"
