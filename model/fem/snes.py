@@ -11,13 +11,12 @@ same :class:`~model.fem.newton.NonlinearSystem`:
 * convergence: ``newton._stop_reason`` (||F|| <= atol + rtol ||F_ext||, divergence, stall,
   iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
 
-The named configuration :data:`PROJECT_CONFIGURATION` ("project line search") reproduces
-the project's loop: line search ``basic`` (x_new = x - y) with the project's backtracking
-on ||R|| (``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4
-alpha) ||R_before||) as a line-search pre-check that scales y; the accepted trial's
-residual is reused, so an iteration costs what it costs in the project's loop. It differs
-only in round-off from the project's loop where a step was shortened (x - alpha y against
-u + alpha du). Any ``-snes_*``, ``-ksp_*``, ``-pc_*`` or ``-mat_mumps_*`` option of
+The named configuration :data:`PROJECT_CONFIGURATION` reproduces the project's loop bit
+for bit: line search ``basic`` (x_new = x - y) with the project's backtracking on ||R||
+(``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4 alpha)
+||R_before||, in the same arithmetic) as the line-search pre-check, which hands PETSc the
+accepted trial as x with y = 0; the trial's residual is reused, so an iteration costs
+what it costs in the project's loop. Any ``-snes_*``, ``-ksp_*``, ``-pc_*`` or ``-mat_mumps_*`` option of
 ``NewtonSettings.petsc_options`` is applied on top (``snes_linesearch_type`` other than
 basic switches the project's pre-check off and uses PETSc's line search, e.g. bt, cp, l2).
 """
@@ -61,12 +60,12 @@ class SnesNewton:
         configure_ksp(snes.getKSP(), self.kind, self.null_pivots)
         if self.project_line_search:
             snes.setLineSearchPreCheck(self._precheck)
+        # (kept in the database under this solver's own prefix: MUMPS reads its options
+        # when it factorises, and a rebuilt SNES reads them again)
         db = PETSc.Options()
         for name, value in self.options.items():
             db[self.prefix + name] = value
         snes.setFromOptions()
-        for name in self.options:
-            db.delValue(self.prefix + name)
         snes.setTolerances(max_it=1000)
         snes.setMaxFunctionEvaluations(10 ** 9)
         return snes
@@ -132,32 +131,33 @@ class SnesNewton:
         self.run["callbacks"] += time.perf_counter() - t0
 
     def _precheck(self, x, y, *args):
-        """The project's backtracking: y scaled by the accepted alpha; the trial's residual
-        is left assembled for the residual callback (x - y is the trial itself)."""
+        """The project's backtracking (``newton.backtracking_line_search``, the same
+        arithmetic: u = x + du, then u += (alpha - alpha_before) du with du = -y). The
+        accepted trial becomes x and y is zeroed, so the basic line search's x - y is the
+        trial bit for bit; its residual, assembled here, is reused by the residual callback."""
         t0 = time.perf_counter()
         run, system = self.run, self.system
         before = run["norms"][-1]
-        alpha, taken, trial = 1.0, 1.0, x.duplicate()
+        du = y.copy()
+        du.scale(-1.0)
+        trial = x.copy()
+        alpha, taken = 1.0, 0.0
         for _ in range(run["settings"].line_search_max + 1):
-            step = y.copy()
-            if alpha != 1.0:
-                step.scale(alpha)
-            x.copy(trial)
-            trial.axpy(-1.0, step)
-            self._sync_u(trial)
+            trial.axpy(alpha - taken, du)
             taken = alpha
+            self._sync_u(trial)
             system.update(run["mode"], tangent=False)
             norm = system.assemble_residual()
             if math.isfinite(norm) and norm <= (1 - 1e-4 * alpha) * before:
                 break
             alpha *= 0.5
-        if taken != 1.0:
-            y.scale(taken)
         if run["alphas"] is not None:
             run["alphas"].append(taken)
+        trial.copy(x)
+        y.set(0.0)
         run["evaluated"] = trial.array_r.copy()
         run["callbacks"] += time.perf_counter() - t0
-        return taken != 1.0
+        return True
 
     def _converged(self, snes, it, norms):
         run = self.run

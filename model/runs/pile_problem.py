@@ -109,7 +109,9 @@ def newton_from_scene(scene: dict) -> NewtonSettings:
                           max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"],
                           viscous_continuation=s["viscous_continuation"],
                           dilatancy_continuation=s["dilatancy_continuation"],
-                          stall_iterations=s["stall_iterations"])
+                          stall_iterations=s["stall_iterations"],
+                          nonlinear_solver=s.get("nonlinear_solver", "newton"),
+                          petsc_options=s.get("petsc_options", {}))
 
 
 def segment_direction(scene: dict) -> tuple[float, float]:

@@ -48,6 +48,18 @@ class SceneError(ValueError):
     """A scene file or an override is invalid; the message names the key."""
 
 
+#: Newton drivers (model.fem.newton.NONLINEAR_SOLVERS) and the PETSc option prefixes a scene may pass
+NONLINEAR_SOLVERS = ("newton", "snes")
+PETSC_OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_mumps_")
+
+
+def _petsc_option(key: str, value) -> bool:
+    """A PETSc option name (a leading "-" allowed) of the allowed prefixes, with a scalar value."""
+    name = key.lstrip("-")
+    scalar = isinstance(value, (str, int, bool)) or (isinstance(value, float) and math.isfinite(value))
+    return name.startswith(PETSC_OPTION_PREFIXES) and name.replace("_", "").isalnum() and scalar
+
+
 def _finite(x):
     return math.isfinite(x)
 
@@ -89,6 +101,10 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "viscous_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "dilatancy_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "stall_iterations": (int, lambda x: 0 <= x <= 1000, "an integer in [0, 1000]"),
+        "nonlinear_solver": (str, lambda x: x in NONLINEAR_SOLVERS, "newton or snes"),
+        "petsc_options": (dict, lambda x: all(_petsc_option(k, v) for k, v in x.items()),
+                          "a table of -snes_*, -ksp_*, -pc_*, -mat_mumps_* options: string, integer, "
+                          "finite number or boolean values"),
     },
     "base": {
         "condition": (str, lambda x: x in ("rough", "frictionless"), "rough or frictionless"),
@@ -195,6 +211,10 @@ MEANINGS = {
     "solver.dilatancy_continuation": "the continuation in psi from phi down of a failing step (psi < phi)",
     "solver.stall_iterations": "abandon a Newton attempt whose residual has not halved in this many "
                                "iterations (psi < phi first attempts, continuation stages; 0: never)",
+    "solver.nonlinear_solver": "newton (the project's Newton loop) or snes (PETSc SNES with the same residual, "
+                               "Jacobian, line search and convergence test; absent: newton)",
+    "solver.petsc_options": "PETSc options for nonlinear_solver = snes, e.g. {snes_linesearch_type = \"bt\"} "
+                            "(applied under the solver's own prefix; absent: none)",
     "base.condition": "rough (u = 0 on the base) or frictionless (u_y = 0 on the base)",
     "base.segments": "split the base into this many tagged segments (0: one base)",
     "outputs.fields": "write fields.xdmf for ParaView",
@@ -563,6 +583,8 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
 
 def _cross_checks(scene: dict) -> None:
     material, geometry, mesh = scene["material"], scene["geometry"], scene["mesh"]
+    if scene["solver"].get("petsc_options") and scene["solver"].get("nonlinear_solver", "newton") != "snes":
+        raise SceneError("solver.petsc_options: PETSc options apply only with solver.nonlinear_solver = 'snes'")
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")

@@ -1,0 +1,85 @@
+"""Newton through PETSc SNES (``solver.nonlinear_solver = "snes"``) on coarse piles.
+
+The named configuration (newtonls, line search basic with the project's backtracking as
+the pre-check) must make the same iterations as the project's own loop and reach the same
+state bit for bit; a PETSc line search from ``petsc_options`` is another path to the
+same (unique, associated-flow) solution, to the solver tolerance; bad options are refused
+before any computation.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import COARSE
+
+
+def _solve(scene, *overrides, **settings):
+    from meshes.pile import pile_msh_path
+    from model.fem import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import load_scene
+
+    problem = problem_from_scene(load_scene(scene, COARSE + list(overrides)))
+    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
+                                 unit_weight=problem.unit_weight, degree=problem.degree,
+                                 settings=dataclasses.replace(problem.newton, **settings))
+    solver.solve(problem.steps)
+    return solver
+
+
+@pytest.mark.parametrize("scene, overrides", [("at-repose", ()), ("below-repose", ("material.cohesion=0.05",)),
+                                              ("below-repose", ("material.dilatancy_deg=5",
+                                                                "solver.dilatancy_continuation=always")),
+                                              ("below-repose", ("material.dilatancy_deg=0",
+                                                                "solver.viscous_continuation=always"))])
+def test_snes_named_configuration_reproduces_the_project_loop(scene, overrides):
+    loop = _solve(scene, *overrides)
+    snes = _solve(scene, *overrides, nonlinear_solver="snes")
+    assert [s.iterations for s in snes.steps] == [s.iterations for s in loop.steps]
+    assert [s.converged for s in snes.steps] == [s.converged for s in loop.steps]
+    assert [s.stages for s in snes.steps] == [s.stages for s in loop.steps]   # continuations too
+    assert snes.line_search_steps == loop.line_search_steps
+    # bit for bit: the same arithmetic, the backtracking included
+    assert [s.residual_norms for s in snes.steps] == [s.residual_norms for s in loop.steps]
+    assert np.array_equal(snes.stress_n, loop.stress_n) and np.array_equal(snes.u.x.array, loop.u.x.array)
+    # the cost per iteration is the loop's: no residual evaluated twice
+    assert snes.counters.residual_assemblies == loop.counters.residual_assemblies
+
+
+def test_a_petsc_line_search_reaches_the_same_solution():
+    loop = _solve("at-repose")
+    bt = _solve("at-repose", nonlinear_solver="snes", petsc_options={"snes_linesearch_type": "bt"})
+    assert all(s.converged for s in bt.steps[-1:]) and bt.reached_load_factor == 1.0
+    assert bt.line_search_steps == []   # PETSc's line search, not the project's pre-check
+    assert bt.steps[-1].residual_norms[-1] <= 1e-10 * bt.external_unit_norm + 1e-13
+    # associated flow: the discrete solution is unique; both paths end on it to the tolerance
+    scale = np.abs(loop.stress_n).max()
+    assert np.abs(bt.stress_n - loop.stress_n).max() <= 1e-7 * scale
+
+
+@pytest.mark.parametrize("options, match", [({"snes_linesearch_typ e": "bt"}, "petsc option"),
+                                            ({"foo_bar": 1}, "petsc option"),
+                                            ({"ksp_rtol": float("nan")}, "not a string")])
+def test_bad_petsc_options_are_refused(options, match):
+    from model.fem import NewtonSettings
+    with pytest.raises(ValueError, match=match):
+        NewtonSettings(nonlinear_solver="snes", petsc_options=options)
+    with pytest.raises(ValueError, match="nonlinear_solver"):
+        NewtonSettings(nonlinear_solver="petsc")
+
+
+def test_scene_petsc_options_need_snes():
+    from model.scenes.schema import SceneError, load_scene
+    with pytest.raises(SceneError, match="nonlinear_solver = 'snes'"):
+        load_scene("at-repose", ['solver.petsc_options={snes_linesearch_type="bt"}'])
+    with pytest.raises(SceneError, match="petsc_options"):
+        load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.petsc_options={foo=1}"])
+    scene = load_scene("at-repose", ["solver.nonlinear_solver=snes", 'solver.petsc_options={"-snes_linesearch_type"="bt"}'])
+    from model.runs.pile_problem import problem_from_scene
+    newton = problem_from_scene(scene).newton
+    assert newton.nonlinear_solver == "snes" and newton.petsc_options == {"snes_linesearch_type": "bt"}
