@@ -83,3 +83,11 @@ def test_scene_petsc_options_need_snes():
     from model.runs.pile_problem import problem_from_scene
     newton = problem_from_scene(scene).newton
     assert newton.nonlinear_solver == "snes" and newton.petsc_options == {"snes_linesearch_type": "bt"}
+
+
+def test_the_scene_schema_and_the_solver_agree_on_the_choices():
+    """model.scenes cannot import model.fem (layers): its copies of the choices must agree."""
+    from model.fem import newton
+    from model.scenes import schema
+    assert schema.NONLINEAR_SOLVERS == newton.NONLINEAR_SOLVERS
+    assert schema.PETSC_OPTION_PREFIXES == newton.OPTION_PREFIXES

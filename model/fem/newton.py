@@ -174,7 +174,7 @@ def newton(system: NonlinearSystem, load: str, load_factor: float, mode, setting
     norm = system.assemble_residual()
     norms = [norm]
     for iteration in range(max_iterations + 1):
-        stop = _stop_reason(norm, norms, iteration, reference, settings.atol, rtol, max_iterations, stall)
+        stop = stop_reason(norm, norms, iteration, reference, settings.atol, rtol, max_iterations, stall)
         if stop is not None:
             return NewtonResult(stop == "converged", iteration, norms, stop)
         system.assemble_jacobian()
@@ -187,7 +187,7 @@ def newton(system: NonlinearSystem, load: str, load_factor: float, mode, setting
     raise AssertionError("unreachable: the last iteration always returns")
 
 
-def _stop_reason(norm, norms, iteration, reference, atol, rtol, max_iterations, stall) -> str | None:
+def stop_reason(norm, norms, iteration, reference, atol, rtol, max_iterations, stall) -> str | None:
     """Why Newton stops at this iteration ("converged" or a failure), or None to go on."""
     if not math.isfinite(norm):
         return "non-finite residual"

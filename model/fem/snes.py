@@ -8,7 +8,7 @@ same :class:`~model.fem.newton.NonlinearSystem`:
   assembled (PETSc's sign convention: J y = F, x_new = x - lambda y; the Dirichlet rows of
   F are u - g, so the step there is exact);
 * Jacobian J(x): the tangent of the trial state at x completed and assembled;
-* convergence: ``newton._stop_reason`` (||F|| <= atol + rtol ||F_ext||, divergence, stall,
+* convergence: ``newton.stop_reason`` (||F|| <= atol + rtol ||F_ext||, divergence, stall,
   iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
 
 The named configuration :data:`PROJECT_CONFIGURATION` reproduces the project's loop bit
@@ -30,7 +30,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from model.fem.linear import configure_ksp
-from model.fem.newton import NewtonResult, NewtonSettings, _stop_reason, check_petsc_options
+from model.fem.newton import NewtonResult, NewtonSettings, stop_reason, check_petsc_options
 
 #: the options of the named configuration that reproduces the project's own Newton loop
 PROJECT_CONFIGURATION = {"snes_type": "newtonls", "snes_linesearch_type": "basic"}
@@ -164,7 +164,7 @@ class SnesNewton:
         fnorm = norms[2]
         run["norms"].append(fnorm)
         s = run["settings"]
-        stop = _stop_reason(fnorm, run["norms"], it, run["reference"], s.atol, run["rtol"], run["max_iterations"],
+        stop = stop_reason(fnorm, run["norms"], it, run["reference"], s.atol, run["rtol"], run["max_iterations"],
                             run["stall"])
         if stop is None:
             return PETSc.SNES.ConvergedReason.ITERATING
