@@ -49,9 +49,10 @@ def project_modules(root: pathlib.Path) -> dict:
     return out
 
 
-def imported_names(name: str, path: pathlib.Path) -> set:
+def imported_names(name: str, path: pathlib.Path, modules=()) -> set:
     """Every dotted name ``path`` imports, anywhere in the file (relative imports resolved
-    against the module ``name``); ``from a import b`` gives both ``a`` and ``a.b``."""
+    against the module ``name``): ``from a import b`` gives ``a.b`` when that is one of
+    ``modules`` (a submodule), else ``a``."""
     is_package = path.name == "__init__.py"
     names = set()
     for node in ast.walk(ast.parse(path.read_text())):
@@ -64,8 +65,8 @@ def imported_names(name: str, path: pathlib.Path) -> set:
                 module = ".".join(base + ([node.module] if node.module else []))
             else:
                 module = node.module
-            names.add(module)
-            names.update(f"{module}.{a.name}" for a in node.names)
+            for alias in node.names:   # a submodule, or a name of the module itself
+                names.add(f"{module}.{alias.name}" if f"{module}.{alias.name}" in modules else module)
     return names
 
 
@@ -76,7 +77,7 @@ def import_graph(root: pathlib.Path) -> dict:
     graph = {}
     for name, path in modules.items():
         targets = set()
-        for imported in imported_names(name, path):
+        for imported in imported_names(name, path, modules):
             while imported and imported not in modules:
                 imported = imported.rpartition(".")[0]
             if imported and imported != name:
@@ -154,7 +155,7 @@ def test_every_module_has_a_room():
 @pytest.mark.parametrize("room", ["model.core", "model.constitutive", "model.scenes", "model.analysis"])
 def test_numpy_rooms_import_no_fem_package(room):
     modules = project_modules(REPO)
-    offenders = {name: sorted(n for n in imported_names(name, path) if n.split(".")[0] in FEM_PACKAGES)
+    offenders = {name: sorted(n for n in imported_names(name, path, modules) if n.split(".")[0] in FEM_PACKAGES)
                  for name, path in modules.items() if room_of(name) == room}
     assert {k: v for k, v in offenders.items() if v} == {}
 
