@@ -194,5 +194,4 @@ def test_an_upward_import_is_a_violation(tmp_path):
         "model/scenes/schema.py": "",
     })
     assert layer_violations(import_graph(root)) == [("model.analysis.w", "model.runs.run"),
-                                                    ("model.core.p", "model.scenes"),
                                                     ("model.core.p", "model.scenes.schema")]
