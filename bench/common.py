@@ -2,7 +2,7 @@
 solves, and JSON output.
 
 Nothing here changes the model: the solver is built exactly as ``model.runs.run.run_scene``
-builds it (``problem_from_scene`` -> ``ElastoplasticSolver``); the instrumentation only
+builds it (``model.runs.pile_solver``: ``mesh_pile`` -> ``pile_solver``); the instrumentation only
 wraps bound methods of one solver instance (residual / Jacobian assembly, strain
 evaluation, scatter, commit) and hands the solver a timing proxy of the material, so the
 split of a Newton iteration is finer than ``ElastoplasticSolver.timings``. The LU split
@@ -190,9 +190,8 @@ class Problem:
     def __init__(self, scene_name: str, overrides=(), comm=None):
         from mpi4py import MPI
 
-        from meshes.pile import pile_msh_path
-        from model.fem import compat as fc
         from model.runs.pile_problem import problem_from_scene
+        from model.runs.pile_solver import mesh_pile
         from model.scenes.schema import load_scene
 
         self.comm = comm or MPI.COMM_WORLD
@@ -200,23 +199,19 @@ class Problem:
         self.overrides = list(overrides)
         self.scene = load_scene(scene_name, self.overrides)
         self.problem = problem_from_scene(self.scene)
-        t0 = time.perf_counter()
-        msh = pile_msh_path(self.problem.mesh_spec) if self.comm.rank == 0 else None
-        msh = self.comm.bcast(msh, root=0)
-        self.domain, _, self.facet_tags = fc.mesh_from_msh(msh, self.comm)
-        self.mesh_seconds = time.perf_counter() - t0
-        self.cells = self.comm.allreduce(fc.num_owned_cells(self.domain))
+        self.mesh = mesh_pile(self.problem.mesh_spec, self.comm)
+        self.domain, self.facet_tags = self.mesh.domain, self.mesh.facet_tags
+        self.mesh_seconds = self.mesh.seconds
+        self.cells = self.mesh.cells
 
     def solver(self, elastic_only=False, record_trials=False, settings=None, material=None):
         import copy
 
-        from model.fem.solver import ElastoplasticSolver
+        from model.runs.pile_solver import pile_solver
         p = self.problem
         timed = TimedMaterial(material or p.material, record=record_trials)
         settings = copy.deepcopy(settings or p.newton)
-        s = ElastoplasticSolver(self.domain, self.facet_tags, timed, list(p.supports),
-                                unit_weight=p.unit_weight, degree=p.degree, settings=settings,
-                                elastic_only=elastic_only)
+        s = pile_solver(p, self.mesh, material=timed, settings=settings, elastic_only=elastic_only)
         s.bench_material = timed
         return s
 

@@ -103,6 +103,7 @@ __all__ = [
     "build_pile_model",
     "pile_msh_path",
     "gmsh_is_initialized",
+    "gmsh_model",
 ]
 
 #: Bumped whenever the generated mesh for a given spec changes (geometry
@@ -633,21 +634,12 @@ def pile_msh_path(spec: PileMeshSpec, cache_dir=None) -> pathlib.Path:
     return cached_msh(spec, build_pile_model, f"pile_{spec.cache_key()[:16]}", cache_dir)
 
 
-def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
-    """The cache-and-write scheme shared by every mesh family.
-
-    ``spec`` has ``validate()`` and ``file_name()``; ``build(spec)`` makes the geometry and
-    mesh in the current gmsh model. An existing ``cache_dir/spec.file_name()`` is
-    returned as is; otherwise the mesh is built in a temporary gmsh model and written
-    atomically (:func:`model.core.io.atomic_path`). gmsh is initialised
-    and finalised here unless the caller already did, whose current model is restored."""
-    spec.validate()
-    cache_dir = pathlib.Path(default_cache_dir() if cache_dir is None else cache_dir)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    path = cache_dir / spec.file_name()
-    if path.is_file():
-        return path
-
+@contextlib.contextmanager
+def gmsh_model(name: str):
+    """Context: a gmsh model of its own, named ``name``, with a quiet terminal; yields the
+    gmsh module. gmsh is initialised (without user config files) and finalised here when
+    the caller has not initialised it; otherwise the caller's session is kept and its
+    current model restored. The project's one gmsh session handler."""
     gmsh = _gmsh()
     owned = not gmsh_is_initialized()
     if owned:
@@ -655,13 +647,9 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
     try:
         with _temporary_options({"General.Terminal": 0}):
             previous = None if owned else gmsh.model.getCurrent()
-            gmsh.model.add(model_name)
+            gmsh.model.add(name)
             try:
-                build(spec)
-                with _temporary_options(
-                    {"Mesh.MshFileVersion": 4.1, "Mesh.Binary": 0, "Mesh.SaveAll": 0}
-                ), atomic_path(path) as tmp:   # the temporary name ends in .msh (gmsh's format)
-                    gmsh.write(str(tmp))
+                yield gmsh
             finally:
                 gmsh.model.remove()
                 if previous is not None:
@@ -669,5 +657,26 @@ def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
     finally:
         if owned:
             gmsh.finalize()
+
+
+def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:
+    """The cache-and-write scheme shared by every mesh family.
+
+    ``spec`` has ``validate()`` and ``file_name()``; ``build(spec)`` makes the geometry and
+    mesh in the current gmsh model. An existing ``cache_dir/spec.file_name()`` is
+    returned as is; otherwise the mesh is built in a gmsh model of its own
+    (:func:`gmsh_model`) and written atomically (:func:`model.core.io.atomic_path`)."""
+    spec.validate()
+    cache_dir = pathlib.Path(default_cache_dir() if cache_dir is None else cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    path = cache_dir / spec.file_name()
+    if path.is_file():
+        return path
+
+    with gmsh_model(model_name) as gmsh:
+        build(spec)
+        with _temporary_options({"Mesh.MshFileVersion": 4.1, "Mesh.Binary": 0, "Mesh.SaveAll": 0}), \
+                atomic_path(path) as tmp:   # the temporary name ends in .msh (gmsh's format)
+            gmsh.write(str(tmp))
     return path
 

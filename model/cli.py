@@ -40,7 +40,9 @@ def _parser():
     p = _Parser(prog="sandpile", description="Mohr-Coulomb sandpile model (also: python -m model)")
     p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = sub.add_parser("run", help="run a scene (a name in model/scenes or a TOML path)")
+    from model.scenes.schema import keys_help_text
+    run = sub.add_parser("run", help="run a scene (a name in model/scenes or a TOML path)", epilog=keys_help_text(),
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument("scene")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a scene key (see `sandpile keys`); booleans: true or false")

@@ -157,31 +157,22 @@ def test_start_from_another_scene(tmp_path):
 
 
 def test_a_state_from_another_mesh_is_refused(tmp_path):
-    from meshes.pile import pile_msh_path
-    from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.fem.solver import ElastoplasticSolver
+    from model.runs.pile_solver import build_pile
 
     solvers = []
     for size in (0.1, 0.12):
-        problem = problem_from_scene(load_scene("below-repose", [f"mesh.size={size}", "mesh.apex_size=0.05",
-                                                                 "mesh.surface_size=0.05"]))
-        domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-        solvers.append(ElastoplasticSolver(domain, tags, problem.material, list(problem.supports)))
+        _, _, solver = build_pile("below-repose", [f"mesh.size={size}", "mesh.apex_size=0.05",
+                                                    "mesh.surface_size=0.05"])
+        solvers.append(solver)
     with pytest.raises(ValueError, match="another mesh"):
         solvers[1].load_state(solvers[0].state())
 
 
 # ---------------------------------------------------------- released support
 def test_releasing_a_support_keeps_the_equilibrium(tmp_path):
-    from meshes.pile import pile_msh_path
-    from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.fem.solver import ElastoplasticSolver
+    from model.runs.pile_solver import build_pile
 
-    problem = problem_from_scene(load_scene("basal-segment", TINY + ["base.segments=6", "basal_segment.segment=4"]))
-    domain, _, tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, tags, problem.material, list(problem.supports), settings=problem.newton)
+    problem, _, solver = build_pile("basal-segment", TINY + ["base.segments=6", "basal_segment.segment=4"])
     solver.solve(problem.steps)
     before = solver._assemble_residual()
     segment_y = [d for c, s, d in solver.dirichlet_dofs if s.name == "segment" and c == 1][0]

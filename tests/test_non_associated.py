@@ -12,17 +12,13 @@ from conftest import COARSE
 
 
 def _solver(scene_name, *overrides, **settings):
-    from meshes.pile import pile_msh_path
-    from model.fem import compat as fc
     from model.runs.pile_problem import problem_from_scene
+    from model.runs.pile_solver import mesh_pile, pile_solver
     from model.scenes.schema import load_scene
-    from model.fem.solver import ElastoplasticSolver
 
     problem = problem_from_scene(load_scene(scene_name, COARSE + list(overrides)))
     newton = dataclasses.replace(problem.newton, **settings)
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    return ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
-                               unit_weight=problem.unit_weight, degree=problem.degree, settings=newton)
+    return pile_solver(problem, mesh_pile(problem.mesh_spec), settings=newton)
 
 
 def _acoustic_min_det(D4, C4):

@@ -430,15 +430,15 @@ def test_set_booleans_accept_true_and_false(word, value):
 def test_mesh_refine_divides_every_size_and_keeps_the_scene_consistent():
     """refine = 2 halves size, apex_size and surface_size (not the grading length); the
     three-key way of refining (only mesh.size) was refused, refine is not."""
-    from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import mesh_sizes
+    from model.runs.pile_problem import mesh_sizes, problem_from_scene
+    from model.scenes.typed import typed_scene
 
     base = load_scene("below-repose")
     fine = load_scene("below-repose", ["mesh.refine=2"])
     spec, fine_spec = problem_from_scene(base).mesh_spec, problem_from_scene(fine).mesh_spec
     assert (fine_spec.size, fine_spec.apex_size, fine_spec.surface_size) == (0.015, 0.0025, 0.0075)
     assert fine_spec.grading_length == spec.grading_length == 0.4
-    assert mesh_sizes(fine)["size"] == base["mesh"]["size"] / 2
+    assert mesh_sizes(typed_scene(fine).mesh)["size"] == base["mesh"]["size"] / 2
     with pytest.raises(SceneError, match="mesh.surface_size"):
         load_scene("below-repose", ["mesh.size=0.014"])
     # a resolved scene validates again to itself (refine is applied once, when meshing)

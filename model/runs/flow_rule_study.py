@@ -285,16 +285,11 @@ def reduction_state(result: dict, scene_name: str, overrides=()) -> wa.PileRun:
 
 
 def _cohesion_reduction(scene, cohesions, log):
-    from meshes.pile import pile_msh_path
-    from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.fem.solver import ElastoplasticSolver, SolveFailed
+    from model.fem.solver import SolveFailed
+    from model.runs.pile_solver import build_pile
 
     t0 = time.perf_counter()
-    problem = problem_from_scene(scene)
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
-                                 unit_weight=problem.unit_weight, degree=problem.degree, settings=problem.newton)
+    problem, mesh, solver = build_pile(scene)
     H = scene["geometry"]["height"]
 
     def stage_row(c, ok, iterations, reason):
@@ -332,6 +327,6 @@ def _cohesion_reduction(scene, cohesions, log):
         data = gather_quadrature_data(solver, problem.mesh_spec.half)
     else:   # back to the last converged cohesion
         data = gather_quadrature_data(solver, problem.mesh_spec.half) if len(stages) > 1 else None
-    return ({"stages": stages, "cells": int(domain.topology.index_map(2).size_global),
+    return ({"stages": stages, "cells": int(mesh.domain.topology.index_map(2).size_global),
              "last_converged_cohesion": next((st["cohesion"] for st in reversed(stages) if st["converged"]), None),
              "time_s": time.perf_counter() - t0}, data)

@@ -35,8 +35,9 @@ from mpi4py import MPI
 from model import limit_load
 from model.fem.solver import SolveFailed
 from model.runs.outputs import default_out_dir, say_to, solve_summary, write_run_folder
-from model.runs.pile_problem import material_from_scene, newton_from_scene
+from model.runs.pile_problem import material_of, newton_settings
 from model.scenes.schema import SceneError
+from model.scenes.typed import typed_scene
 
 
 def mesh_path(scene: dict) -> pathlib.Path:
@@ -79,22 +80,23 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
     check_general(scene, comm)
-    effects = scene["effects"]
-    loading = scene["loading"]
-    mode = loading.get("mode", "steps")
-    collapse_load = loading.get("collapse_load", "gravity")
-    unit_weight = loading["unit_weight"] if "gravity" in effects else 0.0
+    typed = typed_scene(scene)   # each part below reads its own section
+    effects = typed.effects
+    loading = typed.loading
+    mode = loading.mode
+    collapse_load = loading.collapse_load
+    unit_weight = loading.unit_weight if "gravity" in effects else 0.0
     live = collapse_load if (mode == "ramp-to-collapse" and collapse_load != "gravity" and unit_weight) else None
     lines = []
     say = say_to(lines, log, comm)
-    settings = newton_from_scene(scene)
+    settings = newton_settings(typed.solver)
     if mode == "ramp-to-collapse":
         settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
                                                   linear_solver=settings.linear_solver)
     loads = {n: _traction(v) for n, v in scene.get("loads", {}).items()}
     try:
-        problem = limit_load.build_problem(mesh_path(scene), _conditions(scene), material_from_scene(scene),
-                                           loads=loads, unit_weight=unit_weight, degree=scene["solver"]["degree"],
+        problem = limit_load.build_problem(mesh_path(scene), _conditions(scene), material_of(typed.material),
+                                           loads=loads, unit_weight=unit_weight, degree=typed.solver.degree,
                                            settings=settings, log=say, comm=comm, live_load=live,
                                            elastic_only="plasticity" not in effects)
     except limit_load.ProblemDefinitionError as exc:
@@ -106,14 +108,14 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     converged, failure, collapse = True, None, None
     try:
         if mode == "ramp-to-collapse":
-            result = limit_load.ramp_to_collapse(problem, collapse_load, initial=loading.get("initial_factor", 1.0),
-                                                 rtol=loading.get("collapse_rtol", 1e-2),
+            result = limit_load.ramp_to_collapse(problem, collapse_load, initial=loading.initial_factor,
+                                                 rtol=loading.collapse_rtol,
                                                  proportional=live is None, log=say)
             collapse = result.as_dict()
             converged = result.converged
         else:
-            steps = loading["steps"] if "plasticity" in effects else 1
-            solver.solve(steps, target=loading.get("target", 1.0))
+            steps = loading.steps if "plasticity" in effects else 1
+            solver.solve(steps, target=loading.target)
     except SolveFailed as exc:
         converged, failure = False, exc
         say(f"STOPPED: {exc}")
@@ -128,4 +130,4 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
             "plastic_point_fraction": plastic_mean,
             "plastic_fraction": plastic_mean,
         })
-    return write_run_folder(out_dir, comm, summary, lines, t_start, solver if scene["outputs"]["fields"] else None)
+    return write_run_folder(out_dir, comm, summary, lines, t_start, solver if typed.outputs.fields else None)

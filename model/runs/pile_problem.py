@@ -1,4 +1,8 @@
-"""From a validated scene to the pieces of a pile problem: mesh spec, material, supports.
+"""From a validated scene to the pieces of a pile problem: mesh spec, material, supports,
+Newton settings. Each piece is built from its own section of the typed scene
+(:mod:`model.scenes.typed`): the mesh spec from geometry, mesh, base and construction,
+the material from [material], the Newton settings from [solver]; the ``*_from_scene``
+functions take a whole scene (typed or the validated dict).
 
 Frame (FE, tension positive): x horizontal with the pile axis at x = 0, y vertical up,
 base on y = 0, apex at (0, H). Gravity acts along -y with unit weight rho g.
@@ -20,8 +24,10 @@ import math
 from meshes.pile import AXIS, SEGMENT_TAG0, MeshParameterError, PileMeshSpec, base_tags
 
 from model.constitutive.material import MaterialParameterError, MohrCoulomb
-from model.scenes.schema import SceneError, mesh_sizes
 from model.fem.solver import DirichletSpec, NewtonSettings
+from model.scenes.schema import SceneError
+from model.scenes.typed import Construction, Geometry, Material, Mesh, Scene, Solver, typed_scene
+from model.scenes.typed import Base as BaseSection
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,23 +58,32 @@ class PileProblem:
         return self.mesh_spec.height
 
 
-def _conforming_layers(scene: dict) -> int:
+def conforming_layers(construction: Construction | None) -> int:
     """Layers the mesh conforms to: construction.layers for a layered pour with
     construction.conforming_mesh (each layer's free surface then is a chain of element
     edges at the slope), else 0 (also for one layer: the plain pile)."""
-    construction = scene.get("construction", {})
-    layered = construction.get("mode") == "layers" and construction.get("conforming_mesh", True)
-    layers = int(construction["layers"]) if layered else 0
-    return layers if layers > 1 else 0
+    if construction is None or construction.mode != "layers" or not construction.conforming_mesh:
+        return 0
+    return construction.layers if construction.layers > 1 else 0
 
 
-def mesh_spec_from_scene(scene: dict) -> PileMeshSpec:
-    g, b = scene["geometry"], scene["base"]
-    m = mesh_sizes(scene)   # the scene's sizes divided by mesh.refine
-    spec = PileMeshSpec(slope_deg=g["slope_deg"], height=g["height"], size=m["size"], half=g["half"],
+def mesh_sizes(mesh: Mesh) -> dict:
+    """The element sizes the mesh is built with (units of H): size, apex_size and
+    surface_size (those given) divided by ``mesh.refine``, and the grading length (a
+    distance, not a size: kept)."""
+    sizes = {k: getattr(mesh, k) / mesh.refine for k in ("size", "apex_size", "surface_size")
+             if getattr(mesh, k) is not None}
+    sizes["grading_length"] = mesh.grading_length
+    return sizes
+
+
+def mesh_spec(geometry: Geometry, mesh: Mesh, base: BaseSection, construction: Construction | None = None) -> PileMeshSpec:
+    """The validated mesh spec of a pile (raises SceneError naming the mesh problem)."""
+    m = mesh_sizes(mesh)
+    spec = PileMeshSpec(slope_deg=geometry.slope_deg, height=geometry.height, size=m["size"], half=geometry.half,
                         apex_size=m.get("apex_size"), surface_size=m.get("surface_size"),
-                        grading_length=m["grading_length"], base_segments=b["segments"],
-                        layers=_conforming_layers(scene))
+                        grading_length=m["grading_length"], base_segments=base.segments,
+                        layers=conforming_layers(construction))
     try:
         spec.validate()
     except MeshParameterError as exc:
@@ -76,13 +91,38 @@ def mesh_spec_from_scene(scene: dict) -> PileMeshSpec:
     return spec
 
 
-def material_from_scene(scene: dict) -> MohrCoulomb:
-    m = scene["material"]
+def material_of(material: Material) -> MohrCoulomb:
+    """The Mohr-Coulomb material of a [material] section (raises SceneError)."""
     try:
-        return MohrCoulomb(E=m["E"], nu=m["nu"], cohesion=m["cohesion"], friction_deg=m["friction_deg"],
-                           dilatancy_deg=m["dilatancy_deg"])
+        return MohrCoulomb(E=material.E, nu=material.nu, cohesion=material.cohesion,
+                           friction_deg=material.friction_deg, dilatancy_deg=material.dilatancy_deg)
     except MaterialParameterError as exc:
         raise SceneError(f"material: {exc}") from None
+
+
+def newton_settings(solver: Solver) -> NewtonSettings:
+    """The Newton settings of a [solver] section."""
+    return NewtonSettings(rtol=solver.rtol, atol=solver.atol, max_iterations=solver.max_iterations,
+                          max_step_cuts=solver.max_step_cuts, linear_solver=solver.linear_solver,
+                          viscous_continuation=solver.viscous_continuation,
+                          dilatancy_continuation=solver.dilatancy_continuation,
+                          stall_iterations=solver.stall_iterations)
+
+
+def mesh_spec_from_scene(scene: dict | Scene) -> PileMeshSpec:
+    """:func:`mesh_spec` of a whole scene."""
+    s = typed_scene(scene)
+    return mesh_spec(s.geometry, s.mesh, s.base, s.construction)
+
+
+def material_from_scene(scene: dict | Scene) -> MohrCoulomb:
+    """:func:`material_of` of a whole scene."""
+    return material_of(typed_scene(scene).material)
+
+
+def newton_from_scene(scene: dict | Scene) -> NewtonSettings:
+    """:func:`newton_settings` of a whole scene."""
+    return newton_settings(typed_scene(scene).solver)
 
 
 def supports_for(spec: PileMeshSpec, condition: str, loaded_segment: int | None = None) -> tuple:
@@ -103,29 +143,19 @@ def supports_for(spec: PileMeshSpec, condition: str, loaded_segment: int | None 
     return tuple(supports)
 
 
-def newton_from_scene(scene: dict) -> NewtonSettings:
-    s = scene["solver"]
-    return NewtonSettings(rtol=s["rtol"], atol=s["atol"], max_iterations=s["max_iterations"],
-                          max_step_cuts=s["max_step_cuts"], linear_solver=s["linear_solver"],
-                          viscous_continuation=s["viscous_continuation"],
-                          dilatancy_continuation=s["dilatancy_continuation"],
-                          stall_iterations=s["stall_iterations"])
-
-
-def segment_direction(scene: dict) -> tuple[float, float]:
+def segment_direction(scene: Scene, spec: PileMeshSpec) -> tuple[float, float]:
     """Unit direction (FE frame, y up) of the basal-segment force.
 
     "vertical": (0, 1). "yield": up along the near-vertical slip family of the analytic
     wedge at this slope (the passive root below repose, which the FE selects; vertical at
     repose). Its tilt t > 0 means the line's lower end is further from the axis, so going
     up it moves toward the axis: (-sign(x_segment) sin t, cos t)."""
-    if scene["basal_segment"]["direction"] == "vertical":
+    if scene.basal_segment.direction == "vertical":
         return (0.0, 1.0)
     from model.analysis import wedge_theory
-    g, m = scene["geometry"], scene["material"]
-    tilt = math.radians(wedge_theory.yield_tilt_deg(g["slope_deg"], m["friction_deg"], root="passive"))
-    spec = mesh_spec_from_scene(scene)
-    lo, hi = segment_span(spec, scene["basal_segment"]["segment"])
+    tilt = math.radians(wedge_theory.yield_tilt_deg(scene.geometry.slope_deg, scene.material.friction_deg,
+                                                    root="passive"))
+    lo, hi = segment_span(spec, scene.basal_segment.segment)
     if abs(lo + hi) < 1e-9 * spec.half_width:   # a segment centred on the axis: symmetric, vertical
         return (0.0, 1.0)
     side = math.copysign(1.0, lo + hi)
@@ -139,22 +169,22 @@ def segment_span(spec: PileMeshSpec, index: int) -> tuple[float, float]:
     return start + index * width, start + (index + 1) * width
 
 
-def problem_from_scene(scene: dict) -> PileProblem:
-    """Build and validate everything a run needs, before any meshing (raises SceneError)."""
-    if "domain" in scene:
+def problem_from_scene(scene: dict | Scene) -> PileProblem:
+    """Build and validate everything a run needs, before any meshing (raises SceneError).
+    ``scene``: the validated dict or its typed form."""
+    scene = typed_scene(scene)
+    if scene.domain is not None:
         raise SceneError("a domain.msh scene is not a pile: use model.runs.general_problem")
-    spec = mesh_spec_from_scene(scene)
-    try:
-        wedge_direction = segment_direction(scene) if "basal_segment" in scene else None
-    except ValueError as exc:  # e.g. the slope steeper than the friction angle
-        raise SceneError(f"basal_segment.direction: {exc}") from None
-    basal = None
-    if "basal_segment" in scene:
-        basal = {**scene["basal_segment"], "direction_vector": wedge_direction,
-                 "span": segment_span(spec, scene["basal_segment"]["segment"])}
-    loaded = scene["basal_segment"]["segment"] if "basal_segment" in scene else None
-    return PileProblem(mesh_spec=spec, material=material_from_scene(scene),
-                       supports=supports_for(spec, scene["base"]["condition"], loaded), newton=newton_from_scene(scene),
-                       degree=scene["solver"]["degree"], steps=scene["loading"]["steps"],
-                       unit_weight=scene["loading"]["unit_weight"], effects=tuple(scene["effects"]),
-                       probe=scene.get("probe"), basal_segment=basal)
+    spec = mesh_spec(scene.geometry, scene.mesh, scene.base, scene.construction)
+    basal, loaded = None, None
+    if scene.basal_segment is not None:
+        try:
+            direction = segment_direction(scene, spec)
+        except ValueError as exc:  # e.g. the slope steeper than the friction angle
+            raise SceneError(f"basal_segment.direction: {exc}") from None
+        loaded = scene.basal_segment.segment
+        basal = {**scene.data["basal_segment"], "direction_vector": direction, "span": segment_span(spec, loaded)}
+    return PileProblem(mesh_spec=spec, material=material_of(scene.material),
+                       supports=supports_for(spec, scene.base.condition, loaded), newton=newton_settings(scene.solver),
+                       degree=scene.solver.degree, steps=scene.loading.steps, unit_weight=scene.loading.unit_weight,
+                       effects=scene.effects, probe=scene.data.get("probe"), basal_segment=basal)

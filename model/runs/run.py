@@ -33,18 +33,20 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from meshes.pile import SEGMENT_TAG0, pile_msh_path
+from meshes.pile import SEGMENT_TAG0
 
 from model import limit_load
 from model.fem import compat as fc
-from model.fem.solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
+from model.fem.solver import ProbeLoad, SolveFailed, quadrature_degree_for
 from model.runs import states
 from model.runs.field_series import FieldSeries
 from model.runs.general_problem import run_general
 from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise, say_to, solve_summary,
                                 write_run_folder)
 from model.runs.pile_problem import problem_from_scene
+from model.runs.pile_solver import mesh_pile, pile_solver
 from model.scenes.schema import SceneError
+from model.scenes.typed import Construction, typed_scene
 
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
@@ -200,7 +202,7 @@ def _experiment_phase(solver, experiment, say):
     return experiment
 
 
-def _pour_in_layers(solver, problem, construction, say):
+def _pour_in_layers(solver, problem, construction: Construction, say):
     """Pour the pile as N similar piles of heights H k/N (apex on the axis, same slope):
     layer k is the material under the k-th pile and not under the (k-1)-th, placed
     unstressed on the deformed pile below it; its weight is ramped in
@@ -210,7 +212,7 @@ def _pour_in_layers(solver, problem, construction, say):
     placed, Newton iterations); a layer that fails raises ``SolveFailed`` naming the
     layer and its layer load factor (the weight factor of that layer, 0 to 1)."""
     spec = problem.mesh_spec
-    n, steps = construction["layers"], construction["steps_per_layer"]
+    n, steps = construction.layers, construction.steps_per_layer
     x = solver.quadrature_points()
     slope = math.tan(math.radians(spec.slope_deg))
     solver.load_factor.value = 1.0          # gravity on the placed material: weight 1
@@ -362,22 +364,20 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         return run_general(scene, out_dir, log=log, comm=comm, overrides=overrides)
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
-    problem = problem_from_scene(scene)  # validates everything before meshing
+    typed = typed_scene(scene)            # each part below reads its own section
+    problem = problem_from_scene(typed)   # validates everything before meshing
     start_scene = states.resolve_start_from(scene)
     experiment_declared = problem.probe is not None or problem.basal_segment is not None
     use_state = experiment_declared or start_scene is not None
     lines = []
-    layered = scene.get("construction", {}).get("mode") == "layers"
-    observer = StepObserver(say_to(lines, log, comm), scene["construction"]["layers"] if layered else None,
+    layered = typed.layered
+    observer = StepObserver(say_to(lines, log, comm), typed.construction.layers if layered else None,
                             progress_bar(progress and not experiment_declared, comm,
-                                         scene["loading"].get("target", 1.0)))
+                                         typed.loading.target))
     say = observer.log
 
-    t_mesh = time.perf_counter()
-    msh = pile_msh_path(problem.mesh_spec) if comm.rank == 0 else None
-    msh = comm.bcast(msh, root=0)
-    domain, _, facet_tags = fc.mesh_from_msh(msh, comm)
-    t_mesh = time.perf_counter() - t_mesh
+    mesh = mesh_pile(problem.mesh_spec, comm)
+    domain, facet_tags = mesh.domain, mesh.facet_tags
 
     probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
                               else (None, None))
@@ -385,14 +385,11 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     if layered:   # the solver's second load factor ramps each new layer's weight
         problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
                                                                           viscous_continuation="never"))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
-                                 unit_weight=problem.unit_weight, degree=problem.degree,
-                                 settings=problem.newton, log=say, elastic_only=not problem.plastic,
-                                 gravity=problem.gravity, probe=probe_load, construction=layered,
-                                 filler_stiffness=scene["construction"]["filler_stiffness"] if layered else None)
+    solver = pile_solver(problem, mesh, log=say, probe=probe_load,
+                         filler_stiffness=typed.construction.filler_stiffness if layered else None)
     sizes = solver.mesh_sizes()
     series = (FieldSeries(solver, problem.mesh_spec.half, problem.material.cohesion, problem.material.friction_deg)
-              if scene["outputs"]["fields"] else None)
+              if typed.outputs.fields else None)
     observer.attach(solver, problem.height, series)
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
@@ -409,18 +406,18 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
     elif layered:
         try:
-            construction = _pour_in_layers(solver, problem, scene["construction"], say)
+            construction = _pour_in_layers(solver, problem, typed.construction, say)
         except SolveFailed as exc:
             converged, failure = False, exc
             say(f"STOPPED: {exc}")
-    elif scene["loading"].get("mode", "steps") == "ramp-to-collapse":
+    elif typed.loading.mode == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
         solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
                                                          linear_solver=solver.settings.linear_solver)
-        wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, pathlib.Path(msh), {}, {}, {},
+        wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, mesh.msh, {}, {}, {},
                                               problem.unit_weight)
-        result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=scene["loading"].get("initial_factor", 1.0),
-                                             rtol=scene["loading"].get("collapse_rtol", 1e-2), log=say)
+        result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=typed.loading.initial_factor,
+                                             rtol=typed.loading.collapse_rtol, log=say)
         collapse = result.as_dict()
         converged = result.converged
         # the state kept is the last converged one, at the collapse load factor
@@ -428,7 +425,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
         steps = problem.steps if problem.plastic else 1
         try:
-            solver.solve(steps, target=scene["loading"].get("target", 1.0))   # progress: the observer's bar
+            solver.solve(steps, target=typed.loading.target)   # progress: the observer's bar
         except SolveFailed as exc:
             converged, failure = False, exc
             say(f"STOPPED: {exc}")
@@ -446,15 +443,15 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     equilibrium = _equilibrium(solver, problem.mesh_spec.half)
     point_fraction = float(solver._global_mean(solver.plastic_n))   # collective: every rank
     area_fraction = _plastic_area_fraction(solver)                  # collective
-    outputs = scene["outputs"]
-    want_wedge = outputs["wedge"] and problem.plastic and experiment is None
-    data = gather_quadrature_data(solver, problem.mesh_spec.half) if (outputs["stress_qp"] or want_wedge) else None
+    outputs = typed.outputs
+    want_wedge = outputs.wedge and problem.plastic and experiment is None
+    data = gather_quadrature_data(solver, problem.mesh_spec.half) if (outputs.stress_qp or want_wedge) else None
     summary = None
     if comm.rank == 0:
         if data is not None:
             finite_or_raise("stress", data["stress"])
         summary = solve_summary(scene, overrides, solver, sizes, problem.effects, converged, failure, collapse)
-        summary["timing_s"]["meshing"] = t_mesh
+        summary["timing_s"]["meshing"] = mesh.seconds
         summary["work"].update({"return_map": problem.plastic, "half_domain": problem.mesh_spec.half})
         summary.update({
             "construction": construction,
@@ -470,7 +467,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
         })
         summary["fields"] = FIELD_MEANINGS
     arrays = None
-    if comm.rank == 0 and outputs["stress_qp"]:
+    if comm.rank == 0 and outputs.stress_qp:
         arrays = {"stress_qp.npz": {k: data[k] for k in ("x", "stress", "plastic", "weight")}}
     return write_run_folder(out_dir, comm, summary, lines, t_start, series, arrays)
 

@@ -1,0 +1,236 @@
+"""Ramp to collapse: the largest load multiplier with a converged equilibrium.
+
+:func:`ramp_to_collapse` raises the load multiplier (the solver's load factor) until
+equilibrium is lost. Geometric growth (``initial``, ``initial * growth``, ...) until a
+trial fails, then bisection between the last converged and the first failed multiplier;
+every trial is one ``solver.solve(1, target)`` started from the last converged state
+(the solver keeps it on failure, with its own step cuts inside the trial). It stops when
+the bracket ``[lower, upper]`` is narrower than ``rtol * upper`` *and* the failure at
+``upper`` was attempted from a converged state within that tolerance (a failure reached
+by a long increment is retried from closer before it is trusted).
+``collapse_load_factor`` is ``lower``, the largest multiplier with a converged
+equilibrium; ``upper`` is a multiplier at which Newton failed (after the solver's step
+cuts) -- numerical evidence that no equilibrium exists there, not a proof. A failure
+that a later trial passes is dropped from the bracket (and reported in ``notes``), and
+growth then resumes with increments capped by the longest one that converged.
+``upper_confirmed`` and ``notes`` say when the upper end is weak (reached by a long
+increment, or the last converged state still stiff: ``stiffness_ratio``, secant over
+initial stiffness, >= ``STIFF_WARNING``). The bracket also depends on Newton's budget
+(``limit_load_settings``: 30 iterations, 2 step cuts, no viscoplastic continuation).
+
+Ramping a named load on ponderable soil holds gravity as a dead load when the problem
+was built with that load as its probe (``build_problem(..., live_load=name)``): gravity
+is applied first (main factor 0 -> 1) and the multiplier is the solver's probe factor.
+Otherwise the multiplier scales gravity and every traction together, which is refused
+unless ``proportional=True`` says that is what is wanted.
+
+Displacements in the FE frame (x horizontal, y up).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from mpi4py import MPI
+
+from model.fem import compat as fc
+from model.fem.solver import ElastoplasticSolver, SolveFailed
+from model.limit_load.conditions import LimitLoadProblem, LoadDefinitionError, ProblemDefinitionError
+
+
+#: a bracket whose last converged state keeps this fraction of the initial secant
+#: stiffness (or more) is flagged in the notes: no mechanism has formed yet
+STIFF_WARNING = 0.1
+
+
+
+DEAD_LOAD_NOTE = (
+    "the main load factor multiplies gravity and every traction; build the problem with "
+    "build_problem(..., live_load=name) to hold gravity as a dead load and ramp that load "
+    "alone (the solver's probe factor)")
+
+
+
+def point_displacement(solver: ElastoplasticSolver, point, component: int) -> Callable[[ElastoplasticSolver], float]:
+    """A monitor returning u_component at a mesh vertex ``point`` (same on every rank)."""
+    dofs = fc.locate_vertex_dofs(fc.sub_space(solver.V, component), point)
+    n_owned = fc.num_owned_dofs(solver.V)
+    dofs = np.asarray(dofs)[np.asarray(dofs) < n_owned][:1]
+    found = solver.comm.allreduce(len(dofs), op=MPI.SUM)
+    if found == 0:
+        raise ProblemDefinitionError(f"no mesh vertex at {tuple(point)} to monitor")
+
+    def monitor(s):
+        local = float(s.u.x.array[dofs].sum()) if len(dofs) else 0.0
+        return s.comm.allreduce(local, op=MPI.SUM) / found
+    return monitor
+
+
+
+def max_displacement(solver: ElastoplasticSolver) -> float:
+    """Largest nodal |u| (default monitor)."""
+    u = solver.u.x.array[: fc.num_owned_dofs(solver.V)].reshape(-1, 2)
+    local = float(np.max(np.hypot(u[:, 0], u[:, 1]))) if len(u) else 0.0
+    return solver.comm.allreduce(local, op=MPI.MAX)
+
+
+
+@dataclasses.dataclass
+class CollapseResult:
+    """Outcome of :func:`ramp_to_collapse` (multipliers are solver load factors).
+
+    collapse_load_factor: the largest multiplier with a converged equilibrium (= bracket[0]).
+    bracket: (last converged, first failed) multiplier; upper is inf if nothing failed.
+    relative_width: (upper - lower) / upper.
+    converged: the bracket met the tolerance with its upper end confirmed.
+    upper_confirmed: the failure at upper was attempted from a converged state within
+      rtol of it (otherwise it may be a failure of a long increment, not collapse).
+    n_solves: solver.solve calls made; newton_iterations: their total Newton iterations.
+    history: one dict per trial: target, reached, converged, displacement (monitor at the
+      state kept, i.e. the last converged one), iterations, seconds.
+    stiffness_ratio: secant d(lambda)/d(u) of the last converged trial over that of the
+      first one (-> 0 at a mechanism; about 1 means the response was still elastic).
+    """
+    load: str
+    collapse_load_factor: float
+    bracket: tuple
+    relative_width: float
+    rtol: float
+    converged: bool
+    upper_confirmed: bool
+    n_solves: int
+    newton_iterations: int
+    history: list
+    stiffness_ratio: float
+    notes: list
+    seconds: float
+
+    def as_dict(self):
+        return dataclasses.asdict(self)
+
+
+
+def ramp_to_collapse(problem: LimitLoadProblem, load: str = "gravity", *, initial: float = 1.0,
+                     growth: float = 1.5, rtol: float = 1e-2, max_solves: int = 40,
+                     monitor: Callable | None = None, proportional: bool = False,
+                     log: Callable[[str], None] | None = None) -> CollapseResult:
+    """Raise the load multiplier until equilibrium is lost (module docstring, item 2).
+
+    ``load``: 'gravity' or a traction name of the problem; the multiplier starts where
+    the solver stands (0 for a fresh one). ``monitor(solver) -> float`` gives the
+    displacement recorded in the history (default: the largest nodal |u|)."""
+    solver = problem.solver
+    if load != "gravity" and load not in problem.load_tags:
+        raise LoadDefinitionError(f"load {load!r}: not 'gravity' nor one of the problem's tractions "
+                                  f"({', '.join(map(repr, problem.load_tags)) or 'none'})")
+    if load == "gravity" and problem.unit_weight == 0:
+        raise LoadDefinitionError("load 'gravity' with unit_weight = 0: nothing to ramp")
+    factor = "probe" if load == problem.live_load and load is not None else "main"
+    if factor == "main" and problem.live_load is not None:
+        raise LoadDefinitionError(f"load {load!r}: this problem ramps {problem.live_load!r} (its live load)")
+    others = [n for n in problem.load_tags if n != load and n != problem.live_load]
+    if load != "gravity" and problem.unit_weight and factor == "main":
+        others.append("gravity")
+    if others and not proportional:
+        raise LoadDefinitionError(f"ramping {load!r} also scales {', '.join(map(repr, others))}: {DEAD_LOAD_NOTE}; "
+                                  "pass proportional=True to ramp all loads together")
+    for name, value, ok in (("initial", initial, initial > 0), ("growth", growth, growth > 1),
+                            ("rtol", rtol, 0 < rtol < 1), ("max_solves", max_solves, max_solves >= 1)):
+        if not ok:
+            raise ValueError(f"{name}={value!r} out of range")
+    monitor = monitor or max_displacement
+    log = log or (lambda line: None)
+    t0 = time.perf_counter()
+    if factor == "probe" and solver.reached_load_factor < 1.0:
+        solver.solve(1, target=1.0)   # the dead loads first (gravity, other tractions); raises if they fail
+        log(f"dead loads applied (load factor {solver.reached_load_factor:.6g}); ramping {load!r}")
+
+    def reached_now():
+        return solver.reached_probe_factor if factor == "probe" else solver.reached_load_factor
+    lower = float(reached_now())
+    failures = []     # (aim, start): Newton failed at aim from the converged state at start
+    successes = []    # (reached, start) of the trials that converged
+    notes, history = [], []
+    u_prev, lam_prev = monitor(solver), lower
+    first_secant = last_secant = None
+    cap = math.inf    # growth increment cap, set once a failure turned out not to be collapse
+    n_solves = iterations = 0
+    upper, start, converged = math.inf, None, False
+
+    def bracket_top():
+        above = [f for f in failures if f[0] > lower * (1 + 1e-12) + 1e-300]
+        if not above:
+            return math.inf, None
+        aim = min(a for a, _ in above)
+        return aim, max(s for a, s in above if a == aim)
+
+    while True:
+        upper, start = bracket_top()
+        if upper < math.inf and upper - lower <= rtol * upper:
+            if upper - start <= rtol * upper:
+                converged = True
+                break
+            target = upper   # narrow only because trials below it converged: confirm from closer
+        elif upper < math.inf:
+            target = 0.5 * (lower + upper)
+        else:
+            target = lower + min(lower * (growth - 1.0) if lower > 0 else initial, cap)
+        if n_solves >= max_solves:
+            notes.append(f"stopped after max_solves={max_solves} solves")
+            break
+        n_solves += 1
+        first_record = len(solver.steps)
+        t_trial = time.perf_counter()
+        ok = True
+        try:
+            reached = solver.solve(1, target=target, load=factor)
+        except SolveFailed as exc:
+            ok, reached = False, exc.load_factor_reached
+        records = solver.steps[first_record:]
+        state = lower
+        for record in records:
+            if record.converged:
+                state = record.load_factor
+            else:
+                failures.append((record.load_factor, state))
+        if ok:
+            successes.append((reached, lower))
+        trial_iterations = sum(r.iterations for r in records)
+        iterations += trial_iterations
+        passed = [(a, s0) for a, s0 in failures if lower < a <= reached]
+        if passed:
+            notes.append(f"converged at {reached:.6g} above earlier failure(s) at "
+                         f"{', '.join(f'{a:.6g}' for a in sorted({a for a, _ in passed}))}: those were Newton "
+                         "failures, not collapse")
+            # grow again from the longest increment that converged since those failures
+            since = min(s0 for _, s0 in passed)
+            longest = max((r - s0 for r, s0 in successes if s0 >= since), default=reached - lower)
+            cap = growth * longest
+        elif ok and cap < math.inf and bracket_top()[0] == math.inf:
+            cap *= growth
+        displacement = monitor(solver)
+        if reached > lam_prev and displacement != u_prev:
+            secant = (reached - lam_prev) / abs(displacement - u_prev)
+            first_secant = secant if first_secant is None else first_secant
+            last_secant = secant
+            u_prev, lam_prev = displacement, reached
+        lower = max(lower, reached)
+        history.append({"target": target, "reached": reached, "converged": ok, "displacement": displacement,
+                        "iterations": trial_iterations, "seconds": time.perf_counter() - t_trial})
+        log(f"trial {n_solves:2d}: target {target:.6g} {'ok' if ok else 'FAILED'}, reached {reached:.6g}, "
+            f"monitor {displacement:.4g}, {trial_iterations} iterations")
+    width = (upper - lower) / upper if upper < math.inf else math.inf
+    confirmed = upper < math.inf and upper - start <= rtol * upper
+    if upper < math.inf and not confirmed:
+        notes.append(f"the failure at {upper:.6g} was reached by an increment from {start:.6g}, longer than the "
+                     "tolerance: it may be a Newton failure below collapse")
+    ratio = (last_secant / first_secant) if first_secant and last_secant else float("nan")
+    if upper < math.inf and not ratio < STIFF_WARNING:
+        notes.append(f"the last converged state is still stiff (secant stiffness {ratio:.3g} of the initial one): "
+                     f"the failure at {upper:.6g} may be Newton giving up before collapse; raise "
+                     "max_iterations / max_step_cuts to check")
+    return CollapseResult(load, lower, (lower, upper), width, rtol, converged, confirmed, n_solves, iterations,
+                          history, ratio, notes, time.perf_counter() - t0)
