@@ -32,6 +32,7 @@ PETSc.Log.begin()  # event log for the LU split (cheap; must start before any so
 
 import numpy as np  # noqa: E402
 
+from model.core import switches  # noqa: E402
 from model.core.io import write_json as write_json_file  # noqa: E402
 from model.core.provenance import code_version, source_digest  # noqa: E402
 
@@ -39,7 +40,6 @@ BENCH_DIR = pathlib.Path(__file__).resolve().parent
 REPO = BENCH_DIR.parent
 
 RESULTS_DIR = BENCH_DIR / "results"
-QUICK_ENV = ("BENCH_QUICK", "SANDPILE_QUICK")
 
 #: the graded mesh of both default scenes (mesh.size, apex_size, surface_size), in H
 DEFAULT_SIZES = (0.03, 0.005, 0.015)
@@ -51,7 +51,7 @@ LU_EVENTS = ("MatLUFactorSym", "MatLUFactorNum", "MatSolve", "PCSetUp", "KSPSolv
 
 def quick() -> bool:
     """QUICK mode: ``BENCH_QUICK=1`` (``make bench QUICK=1``) or ``SANDPILE_QUICK=1``."""
-    return any(os.environ.get(k, "0").strip().lower() in ("1", "true", "yes", "on") for k in QUICK_ENV)
+    return switches.quick("BENCH_QUICK")
 
 
 def results_dir(quick_mode: bool | None = None) -> pathlib.Path:

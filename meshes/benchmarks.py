@@ -292,7 +292,7 @@ def _check_level(level):
 
 def vertical_cut_level(level: int, **overrides) -> VerticalCutMeshSpec:
     """Refinement ladder of the cut: zone size 0.1 H / sqrt(2)**level, point size a fifth
-    of it at the toe (level 0 ~ 0.8k cells, each level ~ twice the cells)."""
+    of it at the toe (each level about twice the cells of the one before)."""
     _check_level(level)
     zone_size = 0.1 / LEVEL_RATIO**level
     params = dict(zone_size=zone_size, point_size=zone_size / 5.0)

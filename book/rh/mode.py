@@ -3,18 +3,19 @@ every FE run then uses the coarse meshes :data:`QUICK_MESH`; the runs of chapter
 may stop) get fewer step halvings (:data:`HARD`, :data:`QUICK_HARD`)."""
 from __future__ import annotations
 
-import os
+from model.core import switches
 
 
-QUICK_ENV = "SANDPILE_QUICK"
+QUICK_ENV = switches.QUICK_ENV
 #: mesh overrides of QUICK builds: graded like the scene defaults (0.03 / 0.005 / 0.015),
 #: about a quarter of the cells (1.7k below repose, 1.1k at repose)
 QUICK_MESH = ("mesh.size=0.06", "mesh.apex_size=0.01", "mesh.surface_size=0.03")
 
 
 def quick() -> bool:
-    """True for a QUICK build (``SANDPILE_QUICK=1``, set by ``make report QUICK=1``)."""
-    return os.environ.get(QUICK_ENV, "0").strip().lower() in ("1", "true", "yes", "on")
+    """True for a QUICK build (``SANDPILE_QUICK=1``, set by ``make report QUICK=1``;
+    ``model.core.switches``)."""
+    return switches.quick()
 
 
 #: the runs of chapter 7 (which may stop) get fewer step halvings than the scenes' 6, so

@@ -50,7 +50,7 @@ from model.scenes.typed import Construction, typed_scene
 
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
-#: Newton iterations per probe increment (a held increment takes about 10)
+#: Newton iterations per probe increment
 PROBE_ITERATIONS = 25
 
 

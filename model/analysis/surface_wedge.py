@@ -1,0 +1,195 @@
+"""The plastic wedge attached to the free surface: the surface run of plastic sectors
+that carries one linear field s = k u (:func:`outer_wedge`, :class:`WedgeRegion`).
+
+Paper frame, as :mod:`model.analysis.wedge_analysis` states it: r = |x| outward, z = H - y
+down from the apex, compression positive, stresses divided by rho g; depths in units of H.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from model.analysis.pile_run import PileRun
+
+
+#: Near-apex depth window (z/H) of the headline numbers; see :func:`wedge_summary`
+#: for the justification (self-similarity of the outer profile, mesh resolution).
+DEFAULT_DEPTH_WINDOW = (0.01, 0.05)
+
+
+#: The surface wedge ends where the stress stops being s = k u with ONE k: the
+#: spread of the sector-by-sector k over the sector [0, psi), relative to |k|, must
+#: stay <= LINEAR_RTOL (a plastic apex region can span the whole pile
+#: while its stress drifts away from s = k u; see :func:`outer_wedge`). Less than half
+#: of MATCH_RTOL, so that a field accepted as linear is not one whose k could be on
+#: either side of the match tolerance because of the drift inside the sector.
+LINEAR_RTOL = 0.02
+
+
+@dataclass
+class WedgeRegion:
+    """Plastic structure of one depth window (see :func:`outer_wedge`).
+
+    Angles in degrees, psi_s from the free surface (0) to the axis (90 - theta).
+    ``fractions[i]``: plastic weight fraction of sector i (NaN if empty).
+    ``opening_angle_deg``: outer edge of the surface wedge, the
+    surface-attached run of plastic sectors that carry one linear field s = k u
+    (0 if none); ``plastic_angle_deg``: outer edge of the surface-attached
+    plastic run alone (>= the opening angle).  ``axis_zone_deg``: angular width of the plastic run attached
+    to the axis side (last sectors), 0 if none.  ``resolved``: every sector
+    holds at least ``min_points`` points.
+    """
+
+    depth_window: tuple
+    sector_edges_deg: np.ndarray
+    fractions: np.ndarray
+    n_points: np.ndarray
+    threshold: float
+    exists: bool
+    opening_angle_deg: float
+    axis_zone_deg: float
+    resolved: bool
+    plastic_angle_deg: float = float("nan")
+    k_dispersion: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def mask(self, run: PileRun) -> np.ndarray:
+        """Points of the detected wedge: in the depth window and 0 <= psi_s < opening angle."""
+        if not self.exists:
+            return np.zeros(run.z.shape, dtype=bool)
+        return run.depth_mask(self.depth_window) & (run.psi_s < self.opening_angle_deg)
+
+    def as_dict(self) -> dict:
+        return {
+            "depth_window": list(self.depth_window),
+            "exists": self.exists,
+            "opening_angle_deg": self.opening_angle_deg if self.exists else None,
+            "plastic_angle_deg": self.plastic_angle_deg,
+            "axis_zone_deg": self.axis_zone_deg,
+            "resolved": self.resolved,
+            "sector_edges_deg": self.sector_edges_deg,
+            "k_dispersion": self.k_dispersion,
+            "plastic_fraction": self.fractions,
+            "n_points": self.n_points,
+        }
+
+
+
+def outer_wedge(run: PileRun, depth_window=DEFAULT_DEPTH_WINDOW, sector_width_deg=2.0,
+                threshold=0.5, min_points=3, linear_rtol=LINEAR_RTOL, max_gap=2) -> WedgeRegion:
+    r"""Plastic sector attached to the free surface, within a depth window.
+
+    Around the apex, the angle from the free surface towards the axis is
+    ``psi_s = atan2(z, r) - theta`` in [0, 90 - theta].  It is divided into
+    equal sectors of about ``sector_width_deg`` (exactly (90 - theta)/n).
+    Within the depth window ``z/H in [z_lo, z_hi)``, the plastic fraction of
+    sector i is::
+
+        F_i = sum_{p in sector i, window} w_p * plastic_p / sum_{same p} w_p
+
+    (w = quadrature weight * |J|, i.e. area fraction at yield).
+    Criterion: the wedge is the contiguous run of sectors starting at the
+    free surface (sector 0) with ``F_i > threshold`` (default 0.5: most of
+    the sector's area at yield).  ``exists`` iff ``F_0 > threshold``;
+    ``opening_angle_deg`` = outer edge of the last sector of that run (so it
+    is resolved to one sector width).  The same rule applied from the axis
+    side (last sector inward) gives ``axis_zone_deg``, the angular width of a
+    plastic zone attached to the axis (reported, not part of the wedge).
+    Empty sectors (F = NaN) end a run.
+
+    Sectors in the skin, within one element of the surface (the median
+    element size sqrt(6 w) of the window's points as an angle at the window's
+    mid depth sqrt(z_lo z_hi)), do not end the run while they are below the
+    threshold: a sector narrower than the surface elements holds only their
+    outermost points. Beyond the skin, after a first sector above the
+    threshold, the run ends before the first ``max_gap`` consecutive sectors with F_i <=
+    threshold (default 2: one such sector, which holds only a dozen points
+    when the sectors are narrower than the elements, does not end it);
+    ``plastic_angle_deg`` is the outer edge of its last sector above the
+    threshold, and the run must be above the threshold as a whole.
+
+    That plastic run alone is not the wedge when the whole apex region is at
+    yield: the wedge is where the stress has the linear form s = k u of the
+    theory, with one k. With k_i the least-squares k of sector i alone and
+    W_i = sum_{p in i} w_p u_p^2 its weight in a fit (:func:`fit_k`), the
+    spread of the sectors' k over [0, edge_{j+1}) is::
+
+        D_j = sqrt( sum_{i<=j} W_i ||k_i - kbar||^2 / (sum_{i<=j} W_i ||kbar||^2) ),
+        kbar = sum_{i<=j} W_i k_i / sum_{i<=j} W_i  (= the fit over the union)
+
+    (the part of the fit residual that a change of k across the sector
+    makes; the pointwise scatter of the FE stress inside a sector does not
+    enter). The opening angle is the outer edge of the widest [0, edge_{j+1})
+    inside the plastic run with D_j <= ``linear_rtol``, a sector j above the
+    threshold and a cumulative fraction above it (``k_dispersion[j]`` = D_j;
+    NaN beyond the plastic run). ``linear_rtol = None`` switches the linear
+    test off (the wedge is then the plastic run).
+    """
+    span = 90.0 - run.slope_deg
+    n = max(1, int(round(span / float(sector_width_deg))))
+    edges = np.linspace(0.0, span, n + 1)
+    m = run.depth_mask(depth_window)
+    idx = np.clip(np.digitize(run.psi_s[m], edges) - 1, 0, n - 1)
+    w = run.weight[m]
+    wp = w * run.plastic[m]
+    tot = np.bincount(idx, weights=w, minlength=n)
+    pls = np.bincount(idx, weights=wp, minlength=n)
+    cnt = np.bincount(idx, minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(tot > 0, pls / np.where(tot > 0, tot, 1.0), np.nan)
+    above = np.where(np.isfinite(frac), frac > threshold, False)
+    n_axis = int(np.argmin(above[::-1])) if not above.all() else n
+    # the surface-attached plastic run. Its first sectors, within one element of the
+    # surface (the skin), may be partly below the threshold: a sector narrower than the
+    # surface elements holds only their outermost points. Element size from the
+    # quadrature weights (3 points per P2 cell: area ~ 3 w, size ~ sqrt(2 area)), as an
+    # angle at the window's mid depth
+    sizes = np.sqrt(6.0 * w)
+    z_mid = math.sqrt(max(depth_window[0], 1e-12) * depth_window[1]) * run.height
+    skin_deg = math.degrees(float(np.median(sizes)) / z_mid) if sizes.size else 0.0
+    n_skin = min(n, int(math.ceil(skin_deg / (edges[1] - edges[0]) - 1e-9)))
+    n_plastic, gap, seen = 0, 0, False
+    for i in range(n):
+        if not np.isfinite(frac[i]):
+            break
+        if above[i]:
+            seen, gap, n_plastic = True, 0, i + 1
+            continue
+        if i < n_skin:
+            continue
+        gap += 1
+        if gap >= max_gap or not seen:
+            break
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cumulative = np.cumsum(pls) / np.where(np.cumsum(tot) > 0, np.cumsum(tot), 1.0)
+    if n_plastic == 0 or not cumulative[n_plastic - 1] > threshold:
+        n_plastic = 0
+    n_surf = n_plastic
+    dispersion = np.full(n, np.nan)   # spread of the sectors' k over [0, edge i+1)
+    if n_plastic > 0 and linear_rtol is not None:
+        n_surf = 0
+        below = m & (run.u > 0)
+        sector_of = np.clip(np.digitize(run.psi_s, edges) - 1, 0, n - 1)
+        k_sector, w_sector = np.full((n_plastic, 3), np.nan), np.zeros(n_plastic)
+        for i in range(n_plastic):
+            sel = below & (sector_of == i)
+            if sel.sum() >= min_points:
+                w_u = run.weight[sel] * run.u[sel]
+                w_sector[i] = float(np.sum(w_u * run.u[sel]))
+                k_sector[i] = w_u @ run.s[sel] / w_sector[i]
+        for i in range(n_plastic):
+            ok = np.isfinite(k_sector[: i + 1, 0])
+            if not ok.any():
+                continue
+            ks, ws = k_sector[: i + 1][ok], w_sector[: i + 1][ok]
+            k_all = ws @ ks / ws.sum()
+            dispersion[i] = float(math.sqrt(ws @ np.sum((ks - k_all) ** 2, axis=1) / (ws.sum() * k_all @ k_all)))
+            if dispersion[i] <= linear_rtol and cumulative[i] > threshold and above[i]:
+                n_surf = i + 1
+    return WedgeRegion(depth_window=tuple(float(v) for v in depth_window), sector_edges_deg=edges,
+                       fractions=frac, n_points=cnt, threshold=float(threshold), exists=n_surf > 0,
+                       opening_angle_deg=float(edges[n_surf]), axis_zone_deg=float(span - edges[n - n_axis]),
+                       resolved=bool(np.all(cnt >= min_points)), plastic_angle_deg=float(edges[n_plastic]),
+                       k_dispersion=dispersion)
+
