@@ -39,9 +39,9 @@ class ReusedFactorisation:
     norm the forcing term is computed from. Counts: ``factorisations``, ``krylov`` (the
     iterations of every solve)."""
 
-    def __init__(self, comm, settings: ReuseSettings | None = None, null_pivots: bool = False):
+    def __init__(self, comm, settings: ReuseSettings | None = None, null_pivots: bool = False, A=None):
         self.settings = settings or ReuseSettings()
-        self.comm, self.null_pivots = comm, null_pivots
+        self.comm, self.null_pivots, self.A = comm, null_pivots, A
         self.ksp = self._make_ksp()
         self.factorisations = 0
         self.krylov: list[int] = []
@@ -51,12 +51,14 @@ class ReusedFactorisation:
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(self.comm)
+        if self.A is not None:   # (MUMPS's null-pivot options need the operator first)
+            ksp.setOperators(self.A)
         ksp.setType("fgmres")
         ksp.setGMRESRestart(max(30, self.settings.max_krylov))
         pc = ksp.getPC()
         pc.setType("cholesky" if self.settings.cholesky else "lu")
         pc.setFactorSolverType("mumps")
-        if self.null_pivots:   # (as linear.LinearSolver: MUMPS detects null pivots, ICNTL(24))
+        if self.null_pivots and self.A is not None:   # (as linear.configure_ksp: MUMPS detects null pivots)
             pc.setFactorSetUpSolverType()
             factor = pc.getFactorMatrix()
             factor.setMumpsIcntl(24, 1)

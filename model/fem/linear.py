@@ -7,8 +7,10 @@ decides what is accepted. ``mumps-ldlt``: MUMPS LDL^T of the symmetric tangent
 (associated flow, psi = phi; the matrix is flagged symmetric, so it must be).
 ``mumps-reuse``: FGMRES preconditioned by the last MUMPS LU, refactorised only when the
 old factors no longer serve, with Eisenstat-Walker forcing (``factor_reuse``); LDL^T
-factors instead when the caller says the tangent is ``symmetric`` (psi = phi). ``gmres-gamg``: GMRES preconditioned by
-algebraic multigrid (the non-associated tangent is non-symmetric: GMRES, never CG).
+factors instead when the caller says the tangent is ``symmetric`` (psi = phi); it lives in
+:class:`LinearSolver`, not in :func:`configure_ksp` (SNES reuses factors its own way).
+``gmres-gamg``: GMRES preconditioned by algebraic multigrid (the non-associated tangent is
+non-symmetric: GMRES, never CG).
 
 The factorisation runs in ``KSP.setUp`` (timer "factorisation"), the triangular solves in
 ``KSP.solve`` (timer "linear_solve_calls"). A failed factorisation (e.g. MUMPS on a
@@ -29,6 +31,31 @@ LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg"
 FAILED = -99
 
 
+def configure_ksp(ksp, kind: str, null_pivots: bool) -> None:
+    """Set ``ksp`` up as the linear solver ``kind`` (one of :data:`LINEAR_SOLVERS`)."""
+    if kind not in LINEAR_SOLVERS:
+        raise ValueError(f"unknown linear solver {kind!r}")
+    if kind == "mumps-reuse":
+        raise ValueError("linear solver 'mumps-reuse' is the Newton loop's (factor_reuse.ReusedFactorisation), "
+                         "not one KSP set-up; with SNES reuse factors through petsc_options "
+                         "(ksp_type fgmres, snes_lag_preconditioner)")
+    pc = ksp.getPC()
+    if kind in ("mumps", "mumps-ldlt", "petsc-lu"):
+        ksp.setType("preonly")
+        pc.setType("cholesky" if kind == "mumps-ldlt" else "lu")
+        if kind != "petsc-lu":
+            pc.setFactorSolverType("mumps")
+            if null_pivots:
+                pc.setFactorSetUpSolverType()
+                factor = pc.getFactorMatrix()
+                factor.setMumpsIcntl(24, 1)
+                factor.setMumpsCntl(3, 1e-10)
+    else:
+        ksp.setType("gmres")
+        ksp.setTolerances(rtol=1e-12, atol=1e-30, max_it=2000)
+        pc.setType("gamg")
+
+
 class LinearSolver:
     """``solve(A, b, du)``: du = A^-1 b, True when it succeeded with a finite result."""
 
@@ -38,28 +65,15 @@ class LinearSolver:
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
-        self.reused = (ReusedFactorisation(comm, ReuseSettings(cholesky=symmetric), null_pivots=null_pivots)
+        self.reused = (ReusedFactorisation(comm, ReuseSettings(cholesky=symmetric), null_pivots=null_pivots,
+                                           A=A)
                        if kind == "mumps-reuse" else None)
         self.ksp = self.reused.ksp if self.reused else self._make_ksp()
 
     def _make_ksp(self):
         ksp = PETSc.KSP().create(self.comm)
         ksp.setOperators(self.A)
-        pc = ksp.getPC()
-        if self.kind in ("mumps", "mumps-ldlt", "petsc-lu"):
-            ksp.setType("preonly")
-            pc.setType("cholesky" if self.kind == "mumps-ldlt" else "lu")
-            if self.kind != "petsc-lu":
-                pc.setFactorSolverType("mumps")
-                if self.null_pivots:
-                    pc.setFactorSetUpSolverType()
-                    factor = pc.getFactorMatrix()
-                    factor.setMumpsIcntl(24, 1)
-                    factor.setMumpsCntl(3, 1e-10)
-        else:
-            ksp.setType("gmres")
-            ksp.setTolerances(rtol=1e-12, atol=1e-30, max_it=2000)
-            pc.setType("gamg")
+        configure_ksp(ksp, self.kind, self.null_pivots)
         ksp.setMonitor(lambda _ksp, it, _rnorm: setattr(self, "_iterations", it))
         return ksp
 

@@ -36,19 +36,24 @@ import numpy as np
 from mpi4py import MPI
 
 from model.constitutive.material import MohrCoulomb
-from model.fem import compat as fc
-from model.fem import construction, continuation, stepping, stored_state
+import model.fem.compat as fc
+import model.fem.construction as construction
+import model.fem.continuation as continuation
+import model.fem.stepping as stepping
+import model.fem.stored_state as stored_state
 from model.fem.construction import SOFT_FILLER
 from model.fem.linear import LinearSolver
 from model.fem.newton import LINE_SEARCHES, NewtonResult, NewtonSettings, backtracking_line_search, newton
-from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, ProbeLoad
+from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
 from model.fem.quadrature import QuadratureFields, quadrature_degree_for
+from model.fem.snes import SnesNewton
 from model.fem.state import MaterialState, TrialState
 from model.fem.stepping import SolveFailed, StepRecord
 from model.fem.timing import Counters, Timings, timed
 from model.fem.update import UpdateMode, partly_placed, plastic_stress, plastic_tangent, trial_stress
 
-__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad", "SolveFailed",
+__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad",
+           "PrescribedDisplacement", "SolveFailed",
            "StepRecord", "UpdateMode", "quadrature_degree_for", "SOFT_FILLER"]
 
 
@@ -111,6 +116,7 @@ class ElastoplasticSolver:
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
                                    null_pivots=self.construction, timings=self.timings,
                                    symmetric=material.dilatancy_deg == material.friction_deg)
+        self._snes_driver, self._snes_key = None, None
 
     # ----------------------------------------------------- problem, by its old names
     gravity = property(lambda self: self.problem.loads.gravity)
@@ -227,9 +233,24 @@ class ElastoplasticSolver:
                max_iterations: int | None = None, stall: int = 0, mode: UpdateMode | None = None) -> NewtonResult:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
-        return newton(self, load, load_factor, mode or self.mode(), self.settings, restart=restart, rtol=rtol,
-                      max_iterations=max_iterations, stall=stall, line_search=self.line_search(),
-                      alphas=self.line_search_steps)
+        attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
+                       alphas=self.line_search_steps)
+        if self.settings.nonlinear_solver == "snes":
+            return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), self.settings,
+                      line_search=self.line_search(), **attempt)
+
+    def _snes(self) -> SnesNewton:
+        """The SNES of the current settings (built at first use, rebuilt when the linear
+        solver or the PETSc options change)."""
+        key = (self.settings.linear_solver, tuple(sorted(self.settings.petsc_options.items())))
+        if self._snes_key != key:
+            if self._snes_driver is not None:
+                self._snes_driver.destroy()
+            self._snes_driver = SnesNewton(self, self.comm, self.problem.A, self.problem.b, key[0], self.construction,
+                                           self.settings.petsc_options, self.timings, self.counters)
+            self._snes_key = key
+        return self._snes_driver
 
     def line_search(self):
         """The line search of ``settings.line_search``; the merit search (R . d of a convex
@@ -241,13 +262,11 @@ class ElastoplasticSolver:
 
     def viscous_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The Duvaut-Lions continuation at a fixed factor, from the converged state."""
-        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings,
-                                                 self.log, self.line_search_steps)
+        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def dilatancy_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The continuation in psi from phi down at a fixed factor, from the converged state."""
-        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings,
-                                                   self.log, self.line_search_steps)
+        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def commit(self) -> None:
         """Accept the current iterate as the converged state (displacement included)."""
@@ -315,6 +334,10 @@ class ElastoplasticSolver:
         positive): the residual without supports summed there; it equals the weight only
         if the free-dof residual vanishes, so it checks the converged state."""
         return self.problem.reaction_sum(base_dofs_y)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """[Fx, Fy] the prescribed-displacement plate ``name`` exerts on the body (FE frame)."""
+        return self.problem.reaction(name)
 
     def external_force_y(self) -> float:
         """Sum of the vertical external nodal forces at the current factors (y up)."""
