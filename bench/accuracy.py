@@ -8,7 +8,7 @@ switched off for the study). Cached runs keep the time measured when they were m
 
 Knobs: mesh size (every mesh size scaled together, >= 4 levels), displacement degree
 (1, 2), load steps (1, 5, 20), Newton tolerance ``solver.rtol`` and linear solver
-(``mumps`` vs ``gmres-gamg``). The mesh x degree grid uses the scene's other settings;
+(the scenes' default vs ``gmres-gamg``). The mesh x degree grid uses the scene's other settings;
 steps, rtol and solver are varied one at a time around the scene's own mesh (P2).
 
 Errors, all against a fine reference run (P2, mesh scale ``REF_SCALE``) of the same scene:
@@ -52,6 +52,17 @@ METRIC_LABELS = {
 FIELDS_OFF = "outputs.fields=false"
 
 
+
+def _scene_linear_solver() -> str:
+    from model.scenes.schema import load_scene
+    return load_scene("at-repose")["solver"]["linear_solver"]
+
+
+#: the linear solver of every run but the iterative comparison: the pile scenes' default
+#: (model/scenes/at-repose.toml; the other solver settings are the scenes' too), so the
+#: Pareto front is that of the default configuration
+BASE_SOLVER = _scene_linear_solver()
+
 def plan(quick_mode: bool | None = None) -> dict:
     """Scales and variants of the study (QUICK: coarser, fewer)."""
     q = quick() if quick_mode is None else quick_mode
@@ -67,7 +78,8 @@ def plan(quick_mode: bool | None = None) -> dict:
             "iterative": {"scale": 2.4, "scenes": ["below-repose", "at-repose"]}}
 
 
-def run_spec(scale, degree=2, steps=5, rtol=1e-10, solver="mumps", family="mesh", extra=()):
+def run_spec(scale, degree=2, steps=5, rtol=1e-10, solver=None, family="mesh", extra=()):
+    solver = solver or BASE_SOLVER
     ov = [*mesh_overrides(scale), f"solver.degree={degree}", f"loading.steps={steps}", f"solver.rtol={rtol:g}",
           f"solver.linear_solver={solver}", FIELDS_OFF, *extra]
     return {"family": family, "scale": scale, "degree": degree, "steps": steps, "rtol": rtol, "solver": solver,
@@ -94,7 +106,7 @@ def study_runs(quick_mode: bool | None = None, scene: str | None = None) -> list
             runs.append(run_spec(s, rtol=r, family="rtol"))
     it = p["iterative"]
     if (scene is None and it["scenes"]) or scene in it["scenes"]:
-        for sol in ("mumps", "gmres-gamg"):
+        for sol in (BASE_SOLVER, "gmres-gamg"):
             runs.append(run_spec(it["scale"], solver=sol, family="solver", extra=("solver.max_step_cuts=0",)))
     # one spec per distinct run (a variant equal to the base run is the same cached run)
     seen, unique = {}, []
@@ -237,7 +249,7 @@ def scene_study(scene: str, log=None, quick_mode: bool | None = None) -> dict:
     homogeneity = []
     for s in plan(quick_mode)["variant_scales"]:
         by_steps = {r["steps"]: r for r in rows if r["scale"] == s and r["degree"] == 2 and r["rtol"] == 1e-10
-                    and r["solver"] == "mumps"}
+                    and r["solver"] == BASE_SOLVER}
         if 5 not in by_steps:
             continue
         base = load_qp(by_steps[5]["folder"])["stress"]
@@ -281,7 +293,7 @@ def pareto_front(rows, metric, time_key="run_total_s") -> list[int]:
 def _base_row(rows, scale, extra=False):
     for r in rows:
         if (r["scale"] == scale and r["degree"] == 2 and r["steps"] == 5 and r["rtol"] == 1e-10
-                and r["solver"] == "mumps" and (("solver.max_step_cuts=0" in r["overrides"]) == extra)):
+                and r["solver"] == BASE_SOLVER and (("solver.max_step_cuts=0" in r["overrides"]) == extra)):
             return r
     return None
 
@@ -348,7 +360,7 @@ def choose_defaults(study: dict) -> dict:
         ok = set()
         for r in sc["rows"]:
             if r["family"] in ("rtol", "mesh") and r["converged"] and r["degree"] == 2 and r["steps"] == 5 \
-                    and r["solver"] == "mumps" and r.get("difference_vs_base") is not None \
+                    and r["solver"] == BASE_SOLVER and r.get("difference_vs_base") is not None \
                     and r["difference_vs_base"] <= 0.01 * max(r["errors"]["stress_l2"], 1e-12):
                 ok.add(r["rtol"])
         ok.add(1e-10)
@@ -356,18 +368,18 @@ def choose_defaults(study: dict) -> dict:
     out["rtol_acceptable"] = sorted(rtol_ok, reverse=True)
     out["rtol"] = max([r for r in rtol_ok if r <= 1e-6] or [1e-10])
     # linear solver
-    out["solver"] = "mumps"
+    out["solver"] = BASE_SOLVER
     faster = []
     for name, sc in scenes.items():
         for r in sc["rows"]:
-            if r["solver"] != "mumps" and r["converged"]:
+            if r["solver"] != BASE_SOLVER and r["converged"]:
                 base = _base_row(sc["rows"], r["scale"], "solver.max_step_cuts=0" in r["overrides"])
                 if base is not None and r["run_total_s"] < base["run_total_s"]:
                     faster.append(name)
     if faster and len(set(faster)) == len(scenes):
         out["solver"] = "gmres-gamg"
     out["iterative_runs"] = {name: [{"label": r["label"], "converged": r["converged"], "run_total_s": r["run_total_s"]}
-                                    for r in sc["rows"] if r["solver"] != "mumps"] for name, sc in scenes.items()}
+                                    for r in sc["rows"] if r["solver"] != BASE_SOLVER] for name, sc in scenes.items()}
     return out
 
 
