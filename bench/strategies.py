@@ -120,7 +120,7 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
     from model.fem.solver import SolveFailed
     from model.fem.update import UpdateMode
     before = _factorisations()
-    solvers, seconds, converged, failure = [], 0.0, True, None
+    solvers, seconds, converged, failure, starts = [], 0.0, True, None, []
     for level, problem in enumerate([*coarse, pr]):
         s = problem.solver(settings=_settings(problem, config))
         t0 = time.perf_counter()
@@ -131,6 +131,7 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
                 converged, failure = False, str(exc)
         else:
             interpolate_by_points(solvers[-1].u, s.u)
+            start = s.u.x.array.copy()
             # (points the interpolant returns to the cone's apex have a zero exact tangent; as
             # in the dilatancy continuation they get apex_jacobian_stiffness C in the Jacobian
             # only, the residual stays exact)
@@ -140,6 +141,7 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
             if result.converged:
                 s.commit()
                 s.reached_load_factor = 1.0
+                starts.append(_start_quality(s, start, result))
             else:
                 converged, failure = False, f"level {level}: {result.reason}"
         seconds += time.perf_counter() - t0
@@ -147,10 +149,25 @@ def sequenced_solve(pr: Problem, config: dict, coarse: list[Problem]) -> tuple[d
         if not converged:
             break
     out = _record(solvers, seconds, _factorisations() - before, converged, failure)
+    out["starts"] = starts
     u = solvers[-1].u.x.array.copy()
     for s in solvers:
         s.linear.destroy()
     return out, u
+
+
+def _start_quality(solver, start: np.ndarray, result) -> dict:
+    """How far an interpolated start is from the converged solution of its level: the
+    relative l2 and largest nodal differences of u, where the largest is (FE frame), and
+    the start's residual relative to ||F_ext|| (at load factor 1)."""
+    import model.fem.compat as fc
+    u = solver.u.x.array
+    nodal = np.linalg.norm((start - u).reshape(-1, 2), axis=1)
+    worst = int(np.argmax(nodal))
+    return {"relative_l2": float(np.linalg.norm(start - u) / np.linalg.norm(u)),
+            "relative_max": float(nodal[worst] / np.linalg.norm(u.reshape(-1, 2), axis=1).max()),
+            "worst_at": [float(v) for v in fc.node_coordinates(solver.V)[worst]],
+            "start_residual_over_load": float(result.residual_norms[0] / solver.external_norm())}
 
 
 def _level(scene, extra, cells, configs) -> dict:
