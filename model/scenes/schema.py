@@ -166,7 +166,8 @@ DEFAULTS = {
     "loading": {"steps": 5, "unit_weight": 1.0},
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
                "linear_solver": "mumps", "viscous_continuation": "on-failure",
-               "dilatancy_continuation": "on-failure", "stall_iterations": 10},
+               "dilatancy_continuation": "on-failure", "stall_iterations": 10,
+               "nonlinear_solver": "newton"},
     "base": {"condition": "rough", "segments": 0},
     "outputs": {"fields": True, "stress_qp": True, "wedge": True},
 }
