@@ -41,12 +41,8 @@ class _Stages:
     def run(self, mode, key, value, label, **newton_args) -> NewtonResult:
         result = self.system.newton(self.aim, load=self.load, mode=mode, **newton_args)
         self.total += result.iterations
-        record = {key: value, "iterations": result.iterations, "converged": result.converged,
-                  "residual_norms": [float(n) for n in result.residual_norms]}
-        if key == "beta":   # (the record's key order of the viscous stages)
-            record = {"beta": value, "iterations": result.iterations,
-                      "residual_norms": record["residual_norms"], "converged": result.converged}
-        self.records.append(record)
+        self.records.append({key: value, "iterations": result.iterations, "converged": result.converged,
+                             "residual_norms": [float(n) for n in result.residual_norms]})
         self.log(f"    {label}: {result.iterations:2d} iterations, |R| {result.residual_norms[-1]:.3e} "
                  f"({result.reason})")
         return result
