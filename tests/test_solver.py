@@ -237,3 +237,26 @@ def test_other_dolfinx_versions_are_refused(monkeypatch):
     monkeypatch.setattr(dolfinx, "__version__", "0.9.0")
     with pytest.raises(fem_compat.DolfinxVersionError, match="0.5"):
         fem_compat.require_supported_dolfinx()
+
+
+def test_a_changed_material_must_keep_the_elastic_constants():
+    """change_material is for a changed strength (a cohesion-reduction path): the converged
+    trial stresses are built with C, so E and nu are refused if they change."""
+    import dataclasses
+
+    from conftest import COARSE
+    from meshes.pile import pile_msh_path
+    from model.fem import ElastoplasticSolver
+    from model.fem import compat as fc
+    from model.runs.pile_problem import problem_from_scene
+    from model.scenes.schema import load_scene
+
+    problem = problem_from_scene(load_scene("below-repose", COARSE))
+    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports), degree=problem.degree)
+    weaker = dataclasses.replace(problem.material, cohesion=0.5)
+    solver.change_material(weaker)
+    assert solver.material is weaker and solver.mode().material is weaker
+    with pytest.raises(ValueError, match="E and nu must stay"):
+        solver.change_material(dataclasses.replace(problem.material, E=2000.0))
+    assert solver.material is weaker

@@ -84,7 +84,7 @@ class ElastoplasticSolver:
         if not gravity and not tractions and probe is None:
             raise ValueError("no load: gravity is off and there are no tractions and no probe")
         self.domain, self.comm = domain, domain.comm
-        self.material = material
+        self._material = material
         self.settings = settings or NewtonSettings()
         self.degree, self.elastic_only = degree, elastic_only
         self.log = log or (lambda line: None)
@@ -143,6 +143,32 @@ class ElastoplasticSolver:
     plastic_strain = property(lambda self: self.state_n.plastic_strain)
     plastic_strain_eq = property(lambda self: self.state_n.plastic_strain_eq)
     placed = property(lambda self: self.state_n.placed)
+
+    @property
+    def material(self) -> MohrCoulomb:
+        """The material of the problem (its inviscid law is :meth:`mode`)."""
+        return self._material
+
+    def change_material(self, material: MohrCoulomb) -> None:
+        """The problem changes to ``material`` from now on (e.g. a lower cohesion on a
+        cohesion-reduction path); the converged state is kept, so the next Newton attempt
+        (``newton(..., restart=False)``) solves the new problem from it. The elastic
+        constants must stay (the trial stresses of the converged state are built with C):
+        ValueError otherwise."""
+        if not np.array_equal(material.elastic_stiffness(), self.stiffness):
+            raise ValueError(f"change_material: E and nu must stay ({self._material.E}, {self._material.nu}), "
+                             f"got ({material.E}, {material.nu})")
+        self._material = material
+
+    def hold_reached(self, load: str, value: float) -> None:
+        """Declare the factor of ``load`` applied and converged at ``value`` without a
+        solve (a layered pour holds the main factor, the placed material's weight, at 1
+        from the start: nothing is placed yet, so the state is in equilibrium)."""
+        self.problem.factor(load).value = value
+        if load == "main":
+            self.reached_load_factor = value
+        else:
+            self.reached_probe_factor = value
 
     def mode(self) -> UpdateMode:
         """The update mode of the problem itself: the inviscid law of ``material``."""

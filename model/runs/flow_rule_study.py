@@ -308,7 +308,7 @@ def _cohesion_reduction(scene, cohesions, log):
         if not stages[-1]["converged"]:
             break
         # the same inviscid problem with a lower cohesion, from the last converged state
-        solver.material = dataclasses.replace(solver.material, cohesion=c)
+        solver.change_material(dataclasses.replace(solver.material, cohesion=c))
         attempt = solver.newton(1.0, restart=False, stall=solver.settings.stall_iterations)
         ok, iterations, reason = attempt.converged, attempt.iterations, attempt.reason
         if not ok:

@@ -215,8 +215,7 @@ def _pour_in_layers(solver, problem, construction: Construction, say):
     n, steps = construction.layers, construction.steps_per_layer
     x = solver.quadrature_points()
     slope = math.tan(math.radians(spec.slope_deg))
-    solver.load_factor.value = 1.0          # gravity on the placed material: weight 1
-    solver.reached_load_factor = 1.0
+    solver.hold_reached("main", 1.0)          # gravity on the placed material: weight 1
     layers = []
     for k in range(1, n + 1):
         height = spec.height * k / n
