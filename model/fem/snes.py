@@ -12,10 +12,10 @@ same :class:`~model.fem.newton.NonlinearSystem`:
   iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
 
 The named configuration :data:`PROJECT_CONFIGURATION` reproduces the project's loop bit
-for bit: line search ``basic`` (x_new = x - y) with the project's backtracking on ||R||
-(``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4 alpha)
-||R_before||, in the same arithmetic) as the line-search pre-check, which hands PETSc the
-accepted trial as x with y = 0; the trial's residual is reused, so an iteration costs
+for bit: line search ``basic`` (x_new = x - y) with the loop's own line search (by default
+``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4 alpha)
+||R_before||, the same function on the same vectors) as the line-search pre-check, which
+hands PETSc the accepted trial as x with y = 0; the trial's residual is reused, so an iteration costs
 what it costs in the project's loop. Any ``-snes_*``, ``-ksp_*``, ``-pc_*`` or ``-mat_mumps_*`` option of
 ``NewtonSettings.petsc_options`` is applied on top (``snes_linesearch_type`` other than
 basic switches the project's pre-check off and uses PETSc's line search, e.g. bt, cp, l2).
@@ -23,14 +23,13 @@ basic switches the project's pre-check off and uses PETSc's line search, e.g. bt
 from __future__ import annotations
 
 import itertools
-import math
 import time
 
 import numpy as np
 from petsc4py import PETSc
 
 from model.fem.linear import configure_ksp
-from model.fem.newton import NewtonResult, NewtonSettings, stop_reason, check_petsc_options
+from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, check_petsc_options, stop_reason
 
 #: the options of the named configuration that reproduces the project's own Newton loop
 PROJECT_CONFIGURATION = {"snes_type": "newtonls", "snes_linesearch_type": "basic"}
@@ -73,11 +72,13 @@ class SnesNewton:
     # ------------------------------------------------------------------ solve
     def solve(self, load: str, load_factor: float, mode, settings: NewtonSettings, *, restart: bool = True,
               rtol: float | None = None, max_iterations: int | None = None, stall: int = 0,
-              alphas: list | None = None) -> NewtonResult:
-        """A Newton attempt as ``newton.newton`` makes it (same arguments and result)."""
+              line_search=backtracking_line_search, alphas: list | None = None) -> NewtonResult:
+        """A Newton attempt as ``newton.newton`` makes it (same arguments and result; the
+        line search is used by the named configuration's pre-check)."""
         system = self.system
         system.set_factor(load, load_factor)
         self.run = {"mode": mode, "settings": settings, "restart": restart, "stall": stall, "alphas": alphas,
+                    "line_search": line_search,
                     "rtol": settings.rtol if rtol is None else rtol, "reason": None, "norms": [],
                     "max_iterations": settings.max_iterations if max_iterations is None else max_iterations,
                     "reference": system.external_norm(), "evaluated": None, "callbacks": 0.0}
@@ -131,31 +132,23 @@ class SnesNewton:
         self.run["callbacks"] += time.perf_counter() - t0
 
     def _precheck(self, x, y, *args):
-        """The project's backtracking (``newton.backtracking_line_search``, the same
-        arithmetic: u = x + du, then u += (alpha - alpha_before) du with du = -y). The
-        accepted trial becomes x and y is zeroed, so the basic line search's x - y is the
-        trial bit for bit; its residual, assembled here, is reused by the residual callback."""
+        """The loop's line search (``run["line_search"]``, e.g.
+        ``newton.backtracking_line_search``) on du = -y from u = x, in the loop's own
+        arithmetic; the accepted trial becomes x and y is zeroed, so the basic line
+        search's x - y is the trial bit for bit; its residual, assembled by the line search,
+        is reused by the residual callback."""
         t0 = time.perf_counter()
         run, system = self.run, self.system
-        before = run["norms"][-1]
-        du = y.copy()
+        du = system.du
+        y.copy(du)
         du.scale(-1.0)
-        trial = x.copy()
-        alpha, taken = 1.0, 0.0
-        for _ in range(run["settings"].line_search_max + 1):
-            trial.axpy(alpha - taken, du)
-            taken = alpha
-            self._sync_u(trial)
-            system.update(run["mode"], tangent=False)
-            norm = system.assemble_residual()
-            if math.isfinite(norm) and norm <= (1 - 1e-4 * alpha) * before:
-                break
-            alpha *= 0.5
+        self._sync_u(x)
+        _, taken = run["line_search"](system, run["mode"], run["norms"][-1], run["settings"].line_search_max)
         if run["alphas"] is not None:
             run["alphas"].append(taken)
-        trial.copy(x)
+        system.u.vector.copy(x)
         y.set(0.0)
-        run["evaluated"] = trial.array_r.copy()
+        run["evaluated"] = x.array_r.copy()
         run["callbacks"] += time.perf_counter() - t0
         return True
 

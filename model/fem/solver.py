@@ -257,11 +257,10 @@ class ElastoplasticSolver:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
         attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
-                       alphas=self.line_search_steps)
+                       line_search=backtracking_line_search, alphas=self.line_search_steps)
         if self.settings.nonlinear_solver == "snes":
             return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
-        return newton(self, load, load_factor, mode or self.mode(), self.settings,
-                      line_search=backtracking_line_search, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), self.settings, **attempt)
 
     def _snes(self) -> SnesNewton:
         """The SNES of the current settings (built at first use, rebuilt when the linear
