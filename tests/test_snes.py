@@ -91,3 +91,16 @@ def test_the_scene_schema_and_the_solver_agree_on_the_choices():
     from model.scenes import schema
     assert schema.NONLINEAR_SOLVERS == newton.NONLINEAR_SOLVERS
     assert schema.PETSC_OPTION_PREFIXES == newton.OPTION_PREFIXES
+
+
+def test_snes_stops_where_the_loop_stops_with_the_same_reason():
+    """A cohesionless pile on a frictionless base has no static state: both drivers stop
+    at the first step, with the same one-line reason (every attempt named)."""
+    from model.fem import SolveFailed
+    messages = []
+    for driver in ("newton", "snes"):
+        with pytest.raises(SolveFailed) as info:
+            _solve("below-repose", "base.condition=frictionless", "solver.max_iterations=15",
+                   nonlinear_solver=driver)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1] and "step cuts cannot help" in messages[1]

@@ -139,6 +139,8 @@ class SnesNewton:
         is reused by the residual callback."""
         t0 = time.perf_counter()
         run, system = self.run, self.system
+        ksp = self.snes.getKSP()   # (the linear solve just made: the same record as the loop's)
+        system.linear.history.append((ksp.getIterationNumber(), int(ksp.getConvergedReason())))
         du = system.du
         y.copy(du)
         du.scale(-1.0)

@@ -17,9 +17,10 @@ The rooms, each importable alone (dependencies point down this list):
 * ``update``: constitutive-update variants and the explicit :class:`UpdateMode`;
 * ``state``: the converged :class:`MaterialState` (commit) and the trial state;
 * ``problem``: forms, loads (:class:`ProbeLoad`), supports (:class:`DirichletSpec`),
-  assembly and reactions;
+  prescribed plate displacements (:class:`PrescribedDisplacement`), assembly and reactions;
 * ``linear``: the KSP of each Newton iteration;
 * ``newton``: :class:`NewtonSettings`, :class:`NewtonResult`, the line search and the loop;
+* ``snes``: the same Newton through PETSc SNES (``settings.nonlinear_solver = "snes"``);
 * ``continuation``: viscous and dilatancy continuations, functions of explicit state;
 * ``stepping``: load stepping, step cuts, :class:`SolveFailed`, the first-yield jump;
 * ``construction``, ``stored_state``: layers, and states saved and loaded by position.
