@@ -107,7 +107,7 @@ def newton_settings(solver: Solver) -> NewtonSettings:
                           viscous_continuation=solver.viscous_continuation,
                           dilatancy_continuation=solver.dilatancy_continuation,
                           stall_iterations=solver.stall_iterations,
-                          nonlinear_solver=solver.nonlinear_solver or "newton",   # (absent: the loop)
+                          nonlinear_solver=solver.nonlinear_solver,
                           petsc_options=dict(solver.petsc_options or {}))
 
 

@@ -216,7 +216,7 @@ MEANINGS = {
     "solver.stall_iterations": "abandon a Newton attempt whose residual has not halved in this many "
                                "iterations (psi < phi first attempts, continuation stages; 0: never)",
     "solver.nonlinear_solver": "newton (the project's Newton loop) or snes (PETSc SNES with the same residual, "
-                               "Jacobian, line search and convergence test; absent: newton)",
+                               "Jacobian, line search and convergence test)",
     "solver.petsc_options": "PETSc options for nonlinear_solver = snes, e.g. {snes_linesearch_type = \"bt\"} "
                             "(applied under the solver's own prefix; absent: none)",
     "base.condition": "rough (u = 0 on the base) or frictionless (u_y = 0 on the base)",
