@@ -106,7 +106,9 @@ def newton_settings(solver: Solver) -> NewtonSettings:
                           max_step_cuts=solver.max_step_cuts, linear_solver=solver.linear_solver,
                           viscous_continuation=solver.viscous_continuation,
                           dilatancy_continuation=solver.dilatancy_continuation,
-                          stall_iterations=solver.stall_iterations)
+                          stall_iterations=solver.stall_iterations,
+                          nonlinear_solver=solver.nonlinear_solver,
+                          petsc_options=dict(solver.petsc_options or {}))
 
 
 def mesh_spec_from_scene(scene: dict | Scene) -> PileMeshSpec:
