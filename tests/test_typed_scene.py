@@ -63,3 +63,22 @@ def test_the_field_metadata_is_the_key_reference():
         for f in dataclasses.fields(cls):
             row = rows[f"{section}.{f.name}"]
             assert f.metadata["meaning"] == row["meaning"] and f.metadata["allowed"] == row["allowed"]
+
+
+@pytest.mark.parametrize("name", [n for n in schema.available_scenes() if "domain" not in load_scene(n)])
+def test_every_pile_scene_builds_its_problem_from_the_typed_sections(name):
+    """A key the scene leaves out reads its documented default (solver.nonlinear_solver:
+    newton), so the pieces built from the sections are those of the plain scene."""
+    from model.runs.pile_problem import problem_from_scene
+
+    problem = problem_from_scene(load_typed_scene(name))
+    assert problem.newton.nonlinear_solver == "newton" and problem.newton.petsc_options == {}
+    assert problem.newton.rtol == load_scene(name)["solver"]["rtol"]
+
+
+def test_tables_are_read_only():
+    scene = load_typed_scene("at-repose", ["solver.nonlinear_solver=snes",
+                                           'solver.petsc_options={snes_linesearch_type = "bt"}'])
+    assert dict(scene.solver.petsc_options) == {"snes_linesearch_type": "bt"}
+    with pytest.raises(TypeError):
+        scene.solver.petsc_options["snes_max_it"] = 3

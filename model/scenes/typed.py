@@ -6,7 +6,7 @@ of its class, with the key's type, its default (the scene default, or the defaul
 section's checks fill in; ``None`` for a key with no default that the scene leaves out,
 e.g. ``mesh.apex_size``) and its meaning and allowed values in the field's metadata. So
 the key reference (``sandpile keys``, README), ``--help`` and these types cannot drift
-apart. List values become tuples (the objects are immutable).
+apart. Lists become tuples and tables read-only mappings (the objects are immutable).
 
 ``typed_scene(scene)`` turns the validated dict of :func:`model.scenes.schema.load_scene`
 into a :class:`Scene`; ``load_typed_scene(name, overrides)`` does both. Each room takes
@@ -44,14 +44,19 @@ def key_default(section: str, key: str):
 
 
 def _immutable(value):
-    return tuple(_immutable(v) for v in value) if isinstance(value, list) else value
+    """Lists as tuples, tables as read-only mappings (recursively)."""
+    if isinstance(value, list):
+        return tuple(_immutable(v) for v in value)
+    if isinstance(value, dict):
+        return types.MappingProxyType({k: _immutable(v) for k, v in value.items()})
+    return value
 
 
 def _section_class(section: str) -> type:
     fields = []
     for key, (kind, _, allowed) in SCHEMA[section].items():
         default = _immutable(key_default(section, key))
-        annotation = tuple if kind is list else kind
+        annotation = {list: tuple, dict: types.MappingProxyType}.get(kind, kind)
         if default is None:
             annotation = annotation | None
         meta = {"meaning": MEANINGS.get(f"{section}.{key}", ""), "allowed": allowed}
@@ -93,7 +98,7 @@ class Scene:
     loads: types.MappingProxyType | None = None
     description: str | None = None
     source: str | None = None
-    data: dict = dataclasses.field(default=None, repr=False, compare=False)
+    data: dict | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def has(self, effect: str) -> bool:
         """Whether the scene simulates ``effect`` (gravity, plasticity, ...)."""
