@@ -3,9 +3,10 @@
 ``cached_run(scene_name, overrides)`` returns the folder of a finished run of the
 resolved scene, running it only when no run with the same key exists. The key is the
 sha256 of the resolved scene (every parameter, defaults included, not the file name it
-came from) and of the source of the model and the meshes (``code_version``), so a
-changed parameter or a changed line of model code gives a new run, while a prose edit in
-the book reuses every run. Runs live in ``<run cache>/<scene>-<key>/``; a run is complete
+came from) and of the code of the model and the meshes
+(:func:`model.core.provenance.code_version`: syntax trees without docstrings), so a
+changed parameter or a changed statement of model code gives a new run, while a prose
+edit in the book, a docstring or a comment reuses every run. Runs live in ``<run cache>/<scene>-<key>/``; a run is complete
 exactly when its folder exists, since ``run_scene`` renames it into place.
 
 Where the run cache is (:func:`model.core.paths.run_cache_dir`): ``$SANDPILE_RUN_CACHE`` when set, else
