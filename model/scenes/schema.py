@@ -262,8 +262,7 @@ SECTION_DEFAULTS = {"probe.radius": 0.02, "probe.direction_deg": 90.0, "probe.st
                     "construction.filler_stiffness": 1e-4, "construction.conforming_mesh": True,
                     "loading.mode": "steps",
                     "loading.collapse_load": "gravity", "loading.collapse_rtol": 1e-2,
-                    "loading.initial_factor": 1.0, "loading.target": 1.0,
-                    "solver.nonlinear_solver": "newton"}
+                    "loading.initial_factor": 1.0, "loading.target": 1.0}
 
 
 def _toml_value(value) -> str:
