@@ -154,8 +154,6 @@ DEFAULT_EFFECTS = ["gravity", "plasticity"]
 #: optional section -> the effect it belongs to
 SECTION_EFFECT = {"probe": "body_force_probe", "basal_segment": "basal_segment_load",
                   "construction": "construction"}
-PROBE_DEFAULTS = {"radius": 0.02, "direction_deg": 90.0, "steps": 4}
-BASAL_DEFAULTS = {"direction": "vertical", "steps": 8}
 LOADING_MODES = ("steps", "ramp-to-collapse")
 BOUNDARY_CONDITIONS = ("fixed", "roller_x", "roller_y", "free")
 
@@ -263,6 +261,17 @@ SECTION_DEFAULTS = {"probe.radius": 0.02, "probe.direction_deg": 90.0, "probe.st
                     "loading.mode": "steps",
                     "loading.collapse_load": "gravity", "loading.collapse_rtol": 1e-2,
                     "loading.initial_factor": 1.0, "loading.target": 1.0}
+
+#: the construction keys used only with construction.mode = layers
+LAYER_KEYS = ("layers", "steps_per_layer", "filler_stiffness", "conforming_mesh")
+
+
+def section_defaults(section: str, keys=None) -> dict:
+    """{key: default} of the SECTION_DEFAULTS of ``section`` (of ``keys`` only, if given):
+    the defaults a section's checks fill in (a fresh dict)."""
+    prefix = f"{section}."
+    out = {k[len(prefix):]: copy.deepcopy(v) for k, v in SECTION_DEFAULTS.items() if k.startswith(prefix)}
+    return out if keys is None else {k: out[k] for k in keys}
 
 
 def _toml_value(value) -> str:
@@ -476,7 +485,9 @@ def validate(data: dict) -> dict:
         if not isinstance(value, dict):
             raise SceneError(f"{top} must be a table [{top}]")
         if top in OPTIONAL_SECTIONS:
-            scene[top] = copy.deepcopy({"probe": PROBE_DEFAULTS, "basal_segment": BASAL_DEFAULTS}.get(top, {}))
+            # a declared experiment section starts from its defaults; construction fills
+            # its layer keys only in mode = layers (_effect_checks)
+            scene[top] = section_defaults(top) if top in ("probe", "basal_segment") else {}
         for key, item in value.items():
             full = f"{top}.{key}"
             if key not in SCHEMA[top]:
@@ -515,12 +526,10 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
                              "(both use the solver's second load factor)")
         if "domain" in scene:
             raise SceneError("construction.mode = 'layers' pours a pile; not available with domain.msh")
-        scene["construction"].setdefault("layers", 5)
-        scene["construction"].setdefault("steps_per_layer", 2)
-        scene["construction"].setdefault("filler_stiffness", 1e-4)
-        scene["construction"].setdefault("conforming_mesh", True)
+        for key, value in section_defaults("construction", LAYER_KEYS).items():
+            scene["construction"].setdefault(key, value)
     elif "construction" in scene:
-        for key in ("layers", "steps_per_layer", "filler_stiffness", "conforming_mesh"):
+        for key in LAYER_KEYS:
             if key in scene["construction"]:
                 raise SceneError(f"construction.{key} is used only with construction.mode = 'layers'")
     if "start_from" in scene and "scene" not in scene["start_from"]:
