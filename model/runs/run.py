@@ -36,6 +36,7 @@ from mpi4py import MPI
 from meshes.pile import SEGMENT_TAG0
 
 from model import limit_load
+from model.analysis import wedge_analysis, wedge_theory
 from model.fem import compat as fc
 from model.fem.solver import ProbeLoad, SolveFailed, quadrature_degree_for
 from model.runs import states
@@ -46,7 +47,7 @@ from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise
 from model.runs.pile_problem import problem_from_scene
 from model.runs.pile_solver import mesh_pile, pile_solver
 from model.scenes.schema import SceneError
-from model.scenes.typed import Construction, typed_scene
+from model.scenes.typed import Construction, Scene, typed_scene
 
 #: step cuts of a failing probe increment: the force held is located to 1/2^3 of an increment
 PROBE_STEP_CUTS = 3
@@ -60,7 +61,6 @@ def _explain_wedge(wedge: dict) -> dict:
     criterion of ``wedge_analysis.outer_wedge`` asks."""
     import inspect
 
-    from model.analysis import wedge_analysis
     need = inspect.signature(wedge_analysis.outer_wedge).parameters["min_points"].default
     sectors = wedge.get("wedge_sectors")
     if isinstance(sectors, dict) and sectors.get("resolved") is False and "n_points" in sectors:
@@ -96,23 +96,21 @@ def gather_quadrature_data(solver, half: bool) -> dict | None:
     return mirror_half(data) if half else data
 
 
-def _wedge_check(scene: dict, data: dict, converged: bool):
-    """The scaling-form checks of ``wedge_analysis`` on the final state (whole pile).
+def _wedge_check(scene: Scene, data: dict, converged: bool):
+    """The scaling-form checks of ``wedge_analysis`` on the final state (whole pile; the
+    quadrature data in the FE frame, tension positive; the checks report in the paper's).
 
     The analytic wedge is the cohesionless theory with slope <= friction angle; for other
     scenes, or a solve that stopped, the entry says why it is absent."""
-    from model.analysis import wedge_analysis
-    from model.analysis import wedge_theory
-
-    g, m = scene["geometry"], scene["material"]
+    g, m = scene.geometry, scene.material
     if not converged:
         return {"skipped": "the solve did not reach the full load"}
-    if m["cohesion"] != 0:
+    if m.cohesion != 0:
         return {"skipped": "the analytic wedge is the cohesionless (c = 0) theory"}
     try:
         run = wedge_analysis.run_from_arrays(data["x"], data["stress"], data["plastic"], data["weight"],
-                                             g["slope_deg"], m["friction_deg"], g["height"],
-                                             scene["loading"]["unit_weight"], scene)
+                                             g.slope_deg, m.friction_deg, g.height, scene.loading.unit_weight,
+                                             scene.data)
         return wedge_analysis.wedge_summary(run)
     except wedge_theory.SlopeTooSteepError as exc:
         return {"skipped": str(exc)}
@@ -462,7 +460,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             "plastic_fraction": area_fraction,
             "equilibrium": equilibrium,
             "experiment": experiment,
-            "wedge": (_explain_wedge(_wedge_check(scene, data, converged)) if want_wedge else
+            "wedge": (_explain_wedge(_wedge_check(typed, data, converged)) if want_wedge else
                       {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
         })
         summary["fields"] = FIELD_MEANINGS
