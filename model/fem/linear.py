@@ -63,6 +63,7 @@ class LinearSolver:
         if kind not in LINEAR_SOLVERS:
             raise ValueError(f"unknown linear solver {kind!r}")
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
+        self.symmetric = symmetric   # (the caller's promise: the tangent is symmetric, psi = phi)
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
         self.reused = (ReusedFactorisation(comm, ReuseSettings(cholesky=symmetric), null_pivots=null_pivots,
