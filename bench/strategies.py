@@ -216,11 +216,14 @@ def _kept(case: dict) -> dict:
             base = BASE[base]
         pairs = [(lv["configs"][name], lv["configs"][base]) for lv in case["levels"]
                  if name in lv["configs"] and base in lv["configs"]]
+        runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
         if not pairs:
             continue
-        faster = all(r["converged"] and r["cost_in_elastic_solves"] < b["cost_in_elastic_solves"] for r, b in pairs)
+        # (a configuration that fails on any level, with or without a base there, is not kept)
+        faster = all(r["converged"] for r in runs) and all(
+            r["cost_in_elastic_solves"] < b["cost_in_elastic_solves"] for r, b in pairs)
         same = all(r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER
-                   for r, _ in pairs)
+                   for r in runs)
         kept[name] = {"against": base, "faster": faster, "same_answer": same, "kept": faster and same}
     return kept
 

@@ -44,6 +44,7 @@ class ReusedFactorisation:
         self.comm, self.null_pivots, self.A = comm, null_pivots, A
         self.ksp = self._make_ksp()
         self.factorisations = 0
+        self.cholesky_fallbacks = 0
         self.krylov: list[int] = []
         self._refactor = True
         self._eta = self.settings.eta_max
@@ -83,8 +84,22 @@ class ReusedFactorisation:
 
     def solve(self, A, b, x, residual_norm: float | None = None) -> bool:
         """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x.
-        ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton)."""
+        ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton). When new LDL^T
+        factors fail (MUMPS on a singular or indefinite tangent, where LU's pivoting still
+        succeeds), the solver turns to LU factors for good and solves again
+        (``cholesky_fallbacks`` counts it)."""
         eta = self.forcing(b.norm() if residual_norm is None else residual_norm)
+        ok = self._solve(A, b, x, eta)
+        if not ok and self.settings.cholesky:
+            self.settings = dataclasses.replace(self.settings, cholesky=False)
+            self.ksp.destroy()
+            self.ksp = self._make_ksp()
+            self._refactor = True
+            self.cholesky_fallbacks += 1
+            ok = self._solve(A, b, x, eta)
+        return ok
+
+    def _solve(self, A, b, x, eta: float) -> bool:
         if self.settings.cholesky:   # (LDL^T reads one triangle: the tangent must be symmetric)
             A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         pc = self.ksp.getPC()
