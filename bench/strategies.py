@@ -244,8 +244,9 @@ def study(cases=None) -> dict:
         for name in configs:
             finest = [(lv["cells"], lv["configs"][name]["finest_iterations"]) for lv in case["levels"]
                       if name in lv["configs"] and lv["configs"][name]["converged"]]
-            case.setdefault("iteration_exponent", {})[name] = fit_exponent(*zip(*finest)) if len(finest) >= 2 \
-                else None
+            # (over the levels where the configuration converged; "cells" says which)
+            case.setdefault("iteration_exponent", {})[name] = (
+                {**fit_exponent(*zip(*finest)), "cells": [finest[0][0], finest[-1][0]]} if len(finest) >= 2 else None)
         case["kept"] = _kept(case)
         out["cases"][label] = case
         out["targets"] = strategy_targets(out)

@@ -311,9 +311,10 @@ def strategy_targets(study: dict) -> dict:
                    f"at repose, psi = phi, c = 0, {cells} cells: elastic solves of the complete solve")
             out[f"repose_cost_{cells}"] = out.pop("repose_cost_in_elastic_solves")
         fit = (repose.get("iteration_exponent") or {}).get(default)
+        cells = fit.get("cells", [repose["levels"][0]["cells"], repose["levels"][-1]["cells"]]) if fit else None
         target("finest_iteration_exponent", fit["exponent"] if fit else None,
-               f"at repose: log-log exponent of the finest-level Newton iterations over "
-               f"{repose['levels'][0]['cells']}-{repose['levels'][-1]['cells']} cells")
+               "at repose: log-log exponent of the finest-level Newton iterations over "
+               + (f"{cells[0]}-{cells[-1]} cells (converged levels)" if cells else "the levels (too few converged)"))
         today, new = cost(repose, -1, "today"), cost(repose, -1, default)
         target("speedup_at_largest_repose_level", today / new if today and new else None,
                f"at repose, {repose['levels'][-1]['cells']} cells: today's cost / the default's")
