@@ -77,7 +77,7 @@ def test_every_pile_scene_builds_its_problem_from_the_typed_sections(name):
 
 
 def test_tables_are_read_only():
-    scene = load_typed_scene("at-repose", ["solver.nonlinear_solver=snes",
+    scene = load_typed_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                            'solver.petsc_options={snes_linesearch_type = "bt"}'])
     assert dict(scene.solver.petsc_options) == {"snes_linesearch_type": "bt"}
     with pytest.raises(TypeError):
