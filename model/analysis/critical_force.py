@@ -1,0 +1,66 @@
+"""From a critical-force map F_c(d, theta) to the failure probability of section 4.
+
+In a deterministic continuum a pile of slope theta fails under a probe force F at distance
+d exactly when F > F_c(d, theta). For slopes drawn uniformly from [phi - delta, phi] (the
+paper's hysteresis range), the failure probability at d is therefore the measure of the
+slopes with F_c(d, theta) < F, divided by delta:
+
+    P(d; F) = |{theta in [phi - delta, phi] : F_c(d, theta) < F}| / delta.
+
+Between the slopes of the map F_c is interpolated linearly in theta. The map gives F_c
+only as a bracket F_lo <= F_c < F_hi, so P is bracketed too (:func:`failure_probability`):
+P_min from F_hi (fewest failures), P_max from F_lo. Units: forces in rho g H^2 per unit
+thickness, angles in degrees.
+
+The constitutive-equation (OSL) prediction is separate (:func:`osl_outer_depth`): in a
+pile at repose an outward force anywhere in the outer region r > c1 z destabilises the
+member (paper section 2), so there P = 1 for every force, and the question is only how
+deep below the flank the outer region reaches at the probe's place.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from model.analysis import osl
+
+
+def _fraction_below(slopes, fc, force: float, lo_deg: float, hi_deg: float, samples: int) -> float:
+    theta = np.linspace(lo_deg, hi_deg, samples)
+    finite = np.where(np.isfinite(fc), fc, np.finfo(float).max)
+    return float(np.mean(np.interp(theta, slopes, finite) < force))
+
+
+def failure_probability(slopes_deg, fc_lo, fc_hi, force: float, lo_deg: float, hi_deg: float,
+                        samples: int = 4001) -> tuple[float, float]:
+    """(P_min, P_max) of the module docstring at one distance: slopes of the map (sorted
+    ascending, covering [lo_deg, hi_deg]) with their F_c brackets; ``inf`` in ``fc_hi``
+    means the force was held up to the map's F_max."""
+    slopes = np.asarray(slopes_deg, dtype=float)
+    lo, hi = np.asarray(fc_lo, dtype=float), np.asarray(fc_hi, dtype=float)
+    if slopes.ndim != 1 or slopes.size < 1 or lo.shape != slopes.shape or hi.shape != slopes.shape:
+        raise ValueError("slopes_deg, fc_lo and fc_hi must be 1-D arrays of one length")
+    if np.any(np.diff(slopes) <= 0):
+        raise ValueError("slopes_deg must increase")
+    if lo_deg < slopes[0] - 1e-9 or hi_deg > slopes[-1] + 1e-9 or not hi_deg > lo_deg:
+        raise ValueError(f"the slope range [{lo_deg}, {hi_deg}] must lie within the map's "
+                         f"[{slopes[0]}, {slopes[-1]}]")
+    if np.any(lo > hi):
+        raise ValueError("each bracket needs fc_lo <= fc_hi")
+    return (_fraction_below(slopes, hi, force, lo_deg, hi_deg, samples),
+            _fraction_below(slopes, lo, force, lo_deg, hi_deg, samples))
+
+
+def osl_outer_depth(mu: float, phi_deg: float, fraction: float, height: float = 1.0) -> float:
+    """Largest normal distance below the flank of a pile at repose (theta = phi) at which a
+    point ``fraction`` of the way from the apex to the toe lies in member mu's outer
+    region r > c1 z (paper frame: r outward, z down from the apex).
+
+    The point is r = f H cot(phi) - d sin(phi), z = f H + d cos(phi), so r > c1 z iff
+    d < f H (cot(phi) - c1) / (sin(phi) + c1 cos(phi))."""
+    if not 0.0 < fraction < 1.0:
+        raise ValueError(f"fraction must be in (0, 1), got {fraction}")
+    c1 = osl.osl_member(mu, phi_deg).c1
+    phi = math.radians(phi_deg)
+    return float(fraction * height * (1.0 / math.tan(phi) - c1) / (math.sin(phi) + c1 * math.cos(phi)))
