@@ -64,3 +64,38 @@ def osl_outer_depth(mu: float, phi_deg: float, fraction: float, height: float = 
     c1 = osl.osl_member(mu, phi_deg).c1
     phi = math.radians(phi_deg)
     return float(fraction * height * (1.0 / math.tan(phi) - c1) / (math.sin(phi) + c1 * math.cos(phi)))
+
+
+#: a plate's force-displacement path has levelled off when its last incremental stiffness
+#: dF/d(delta) is below this share of the first increment's
+PLATEAU_SHARE = 0.05
+
+
+def plate_peak(curve, completed: bool, plateau_share: float = PLATEAU_SHARE) -> dict:
+    """F_c of a displacement-controlled plate path ``curve`` = [[delta, F], ...] (starting
+    at [0, 0]; ``completed``: the whole prescribed displacement was reached).
+
+    F_c is the largest F on the path. How the path ends (``ending``):
+    "peak" (F fell after its maximum), "plateau" (last incremental stiffness below
+    ``plateau_share`` of the first), "stopped" (the solver stopped first, on a path still
+    rising more steeply than that) or "rising" (the ramp ended on such a path): in the last
+    two F_c is only a lower bound of the plate's capacity."""
+    path = np.asarray(curve, dtype=float)
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) < 1:
+        raise ValueError("curve must be a list of [delta, F] pairs")
+    f_max = float(path[:, 1].max())
+    out = {"force_critical": f_max, "delta_at_max": float(path[int(np.argmax(path[:, 1])), 0]),
+           "stiffness_first": None, "stiffness_last": None, "stiffness_ratio": None}
+    if len(path) < 3:
+        out["ending"] = "stopped" if not completed else "rising"
+        return out
+    slopes = np.diff(path[:, 1]) / np.diff(path[:, 0])
+    out.update(stiffness_first=float(slopes[0]), stiffness_last=float(slopes[-1]),
+               stiffness_ratio=float(slopes[-1] / slopes[0]) if slopes[0] != 0 else None)
+    if path[-1, 1] < f_max * (1 - 1e-9) and f_max > 0:
+        out["ending"] = "peak"
+    elif out["stiffness_ratio"] is not None and out["stiffness_ratio"] < plateau_share:
+        out["ending"] = "plateau"
+    else:
+        out["ending"] = "rising" if completed else "stopped"
+    return out

@@ -213,6 +213,10 @@ def _experiment_load(problem, scene, domain, facet_tags):
         tag = SEGMENT_TAG0 + seg["segment"]
         direction = seg["direction_vector"]
         lo, hi = seg["span"]
+        if seg["control"] == "plate":   # a rigid plate, displacement controlled (model.runs.plate): no load
+            return None, {"kind": "basal_segment", "control": "plate", "tag": tag, "direction": direction,
+                          "displacement": seg["displacement"], "steps": seg["steps"], "span": (lo, hi),
+                          "measure": None}
         amplitude = seg["force"] / (hi - lo)
         load = ProbeLoad(tractions=[((tag,), lambda x, n: ufl.as_vector([amplitude * direction[0],
                                                                           amplitude * direction[1]]))])
@@ -245,7 +249,12 @@ def _experiment_load(problem, scene, domain, facet_tags):
 def _experiment_phase(solver, experiment, say):
     """Ramp the probe factor 0 -> 1 in ``steps`` increments (force control), recording
     the force-displacement curve (force along d, mean displacement along d, measured from
-    the gravity state). Stops at the first increment that cannot be held."""
+    the gravity state). Stops at the first increment that cannot be held. A rigid plate
+    (``basal_segment.control = "plate"``) is displacement controlled instead (``model.runs.plate``)."""
+    if experiment.get("control") == "plate":
+        from model.runs import plate
+        experiment.pop("measure")
+        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, max_iterations=PROBE_ITERATIONS)
     if experiment["kind"] == "basal_segment":
         reaction = solver.release_support("segment")
         experiment["gravity_reaction"] = [float(r) for r in reaction]

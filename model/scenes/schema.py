@@ -113,6 +113,8 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "force": (float, lambda x: _finite(x) and x > 0, "a positive finite force"),
         "direction": (str, lambda x: x in ("vertical", "yield"), "vertical or yield"),
         "steps": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
+        "control": (str, lambda x: x in ("force", "plate"), "force or plate"),
+        "displacement": (float, lambda x: _finite(x) and 0 < x <= 0.1, "in (0, 0.1] (units of H)"),
     },
     "start_from": {
         "scene": (str, lambda x: len(x) > 0, "a scene name or path"),
@@ -136,7 +138,7 @@ DEFAULT_EFFECTS = ["gravity", "plasticity"]
 SECTION_EFFECT = {"probe": "body_force_probe", "basal_segment": "basal_segment_load",
                   "construction": "construction"}
 PROBE_DEFAULTS = {"radius": 0.02, "direction_deg": 90.0, "steps": 4}
-BASAL_DEFAULTS = {"direction": "vertical", "steps": 8}
+BASAL_DEFAULTS = {"direction": "vertical", "steps": 8, "control": "force"}
 LOADING_MODES = ("steps", "ramp-to-collapse")
 BOUNDARY_CONDITIONS = ("fixed", "roller_x", "roller_y", "free")
 
@@ -210,7 +212,12 @@ MEANINGS = {
     "basal_segment.force": "total force on the segment (units of rho g H^2 per unit thickness)",
     "basal_segment.direction": "vertical (upward) or yield (along the analytic wedge's near-vertical "
                                "slip direction at the slope, below repose)",
-    "basal_segment.steps": "force increments",
+    "basal_segment.steps": "force increments (control = force) or displacement increments (control = plate)",
+    "basal_segment.control": "force: a uniform traction on the segment, force controlled (a flexible patch); "
+                             "plate: a rigid plate, every node of the segment moved by the same displacement "
+                             "along the direction, displacement controlled, the force read as the reaction",
+    "basal_segment.displacement": "the plate's final displacement along the direction (control = plate; "
+                                  "units of H)",
     "start_from.scene": "start from the stored converged gravity state of this scene",
     "start_from.set": "that scene's overrides (a list of \"section.key=value\")",
     "construction.mode": "switch-on (all gravity at once, in loading.steps increments) or layers "
@@ -234,6 +241,7 @@ FREE_MEANINGS = {
 #: defaults that are filled in by the checks of their section (not in DEFAULTS)
 SECTION_DEFAULTS = {"probe.radius": 0.02, "probe.direction_deg": 90.0, "probe.steps": 4,
                     "basal_segment.direction": "vertical", "basal_segment.steps": 8,
+                    "basal_segment.control": "force",
                     "construction.mode": "switch-on", "construction.layers": 5, "construction.steps_per_layer": 2,
                     "construction.filler_stiffness": 1e-4, "construction.conforming_mesh": True,
                     "loading.mode": "steps",
@@ -469,10 +477,17 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
             raise SceneError(f"[{section}] is given but effects does not list {effect!r}")
         if effect in effects and section not in scene and section != "construction":
             raise SceneError(f"effects lists {effect!r}: the scene needs a [{section}] section")
-    for section, required in (("probe", ("x", "y", "force")), ("basal_segment", ("segment", "force"))):
+    plate = scene.get("basal_segment", {}).get("control") == "plate"
+    for section, required in (("probe", ("x", "y", "force")),
+                              ("basal_segment", ("segment", "displacement" if plate else "force"))):
         for key in required:
             if section in scene and key not in scene[section]:
-                raise SceneError(f"{section}.{key} is required")
+                raise SceneError(f"{section}.{key} is required" + (" (control = plate)" if key == "displacement"
+                                                                   else ""))
+    unused = "force" if plate else "displacement"
+    if unused in scene.get("basal_segment", {}):
+        raise SceneError(f"basal_segment.{unused} is used only with basal_segment.control = "
+                         f"{'force' if plate else 'plate'!r}")
     if scene.get("construction", {}).get("mode") == "layers":
         if {"body_force_probe", "basal_segment_load"} & set(effects):
             raise SceneError("construction.mode = 'layers' cannot be combined with a probe or a basal segment yet "
@@ -548,6 +563,10 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
             raise SceneError(f"basal_segment.segment = {seg}: the base has {n} segments (0..{n - 1})")
         if scene["basal_segment"]["direction"] == "yield" and scene["material"]["cohesion"] != 0:
             raise SceneError("basal_segment.direction = 'yield' uses the cohesionless wedge theory (c = 0)")
+        if (scene["basal_segment"]["control"] == "plate" and scene["basal_segment"]["direction"] == "yield"
+                and scene["base"]["condition"] == "frictionless"):
+            raise SceneError("basal_segment.control = 'plate' with direction = 'yield' needs base.condition = "
+                             "'rough' (a frictionless base holds the segment only vertically)")
     if not general:
         asymmetric = []
         if "probe" in scene and not probe_is_symmetric(scene["probe"]):

@@ -1,0 +1,140 @@
+"""A rigid basal plate under displacement control (the paper's section 3, issue 17 item 1).
+
+After gravity, the loaded base segment (the support named "segment" of
+``pile_problem.supports_for``) becomes a rigid plate: every one of its nodes is moved by
+the same displacement delta t (t the unit direction of ``basal_segment.direction``: vertical,
+or along the wedge's yield direction), with delta raised from 0 to
+``basal_segment.displacement`` in ``steps`` increments and gravity held. So the plate moves
+as one body by construction (a common translation), and the force on it is read as the
+support reaction. Nodes the segment shares with a neighbouring support (its end
+vertices) stay with that support, so the plate is the open segment.
+
+Incremental Dirichlet data. Before each increment the plate's dofs get u += d(delta) t;
+Newton then iterates from that displacement with corrections that vanish on every
+supported dof (the solver's conditions are homogeneous), so the prescribed values stay.
+A failing increment is restored and halved, up to ``model.runs.run.PROBE_STEP_CUTS``
+times; after that the experiment stops (the solver stops: evidence about the solver, not
+a proof that no equilibrium exists at that displacement).
+
+The push. At a supported dof equilibrium reads F_int = F_ext + reaction (FE frame, y up,
+tension positive), so the reaction is R = F_int - F_ext assembled without supports. The
+force the plate exerts on the pile along t, beyond what it carried at the gravity state:
+
+    F(delta) = sum over the plate's dofs of (R(delta) - R(0)) . t        (rho g H^2 per unit thickness)
+
+and F_c = the largest F along the path (``model.analysis.critical_force.plate_peak``).
+
+Solver access. The solver has no public prescribed-displacement condition yet (the "fem"
+split adds one); this module uses its displacement ``u``, its supports ``dirichlet_dofs``,
+Newton at a fixed load from the current ``u`` and its commit / restore of the converged
+state, all through :class:`_SolverAccess`, the one place to change when that API lands.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from mpi4py import MPI
+
+from model.fem import compat as fc
+
+
+class _SolverAccess:
+    """The solver operations a displacement-controlled plate needs (module docstring)."""
+
+    def __init__(self, solver):
+        self.solver = solver
+
+    def supports(self):
+        return self.solver.dirichlet_dofs
+
+    def owned_size(self) -> int:
+        V = self.solver.V
+        return V.dofmap.index_map.size_local * V.dofmap.index_map_bs
+
+    def move(self, dofs: np.ndarray, amount: float) -> None:
+        self.solver.u.x.array[dofs] += amount
+        fc.update_ghosts(self.solver.u)
+
+    def newton_from_current(self):
+        s = self.solver
+        s._active = "main"
+        return s._newton(s.reached_load_factor, restart=False)
+
+    def commit(self) -> None:
+        self.solver._commit()
+
+    def restore(self) -> None:
+        self.solver._restore(self.solver.reached_load_factor)
+
+    def reaction(self):
+        return self.solver._unconstrained_residual()
+
+
+def plate_dofs(access: _SolverAccess) -> dict[int, np.ndarray]:
+    """Component -> local dofs of the plate: the "segment" support's dofs that no other
+    support holds (the segment's end vertices stay with the base)."""
+    others = [np.asarray(d) for _, spec, d in access.supports() if spec.name != "segment"]
+    held = np.unique(np.concatenate(others)) if others else np.zeros(0, dtype=np.int32)
+    plate = {}
+    for comp, spec, dofs in access.supports():
+        if spec.name == "segment":
+            dofs = np.asarray(dofs)
+            plate[comp] = dofs[~np.isin(dofs, held)]
+    if not plate:
+        raise ValueError("no support named 'segment': the plate needs a loaded base segment")
+    return plate
+
+
+def _push(access, plate, direction) -> float:
+    """sum over the plate's owned dofs of R . t (summed over ranks)."""
+    r = access.reaction().array_r
+    n = access.owned_size()
+    local = sum(direction[c] * float(r[d[d < n]].sum()) for c, d in plate.items())
+    return access.solver.comm.allreduce(local, op=MPI.SUM)
+
+
+def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: int) -> dict:
+    """Move the plate from the converged gravity state (module docstring); record the
+    force-displacement curve [delta, F] and whether the whole displacement was reached."""
+    access = _SolverAccess(solver)
+    solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
+                                          dilatancy_continuation="never",
+                                          max_iterations=min(solver.settings.max_iterations, max_iterations))
+    plate = plate_dofs(access)
+    t = experiment["direction"]
+    for comp in (0, 1):
+        if comp not in plate and abs(t[comp]) > 1e-12:
+            raise ValueError(f"the plate's direction has a component {comp} that its support does not hold")
+    push0 = _push(access, plate, t)
+    target, steps = experiment["displacement"], experiment["steps"]
+    increment, reached, cuts = target / steps, 0.0, 0
+    curve, attempts, stopped = [[0.0, 0.0]], [], None
+    while reached < target * (1 - 1e-12):
+        aim = min(target, reached + increment)
+        for comp, dofs in plate.items():
+            access.move(dofs, (aim - reached) * t[comp])
+        ok, iterations, norms, reason = access.newton_from_current()
+        attempts.append({"delta": aim, "iterations": iterations, "converged": ok, "reason": reason})
+        if ok:
+            access.commit()
+            reached = aim
+            curve.append([aim, _push(access, plate, t) - push0])
+            say(f"plate: delta {aim:.4e} H, force {curve[-1][1]:.5g}, {iterations} Newton iterations")
+            increment = min(target / steps, 2 * increment) if cuts else increment
+        else:
+            access.restore()
+            cuts += 1
+            if cuts > max_cuts:
+                stopped = (f"Newton failed at plate displacement {aim:.4e} H ({reason}) after {cuts - 1} step cuts; "
+                           f"last converged {reached:.4e} H")
+                say(f"experiment: {stopped}")
+                break
+            increment /= 2
+    forces = [f for _, f in curve]
+    experiment.update({"control": "plate", "curve_displacement_force": curve, "completed": stopped is None,
+                       "displacement_reached": reached, "failure": stopped, "attempts": attempts,
+                       "force_max": float(max(forces)), "plate_dofs": int(sum(len(d) for d in plate.values())),
+                       "direction": list(t),
+                       "plastic_fraction_after": float(solver._global_mean(solver.plastic_n))})
+    return experiment
