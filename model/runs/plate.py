@@ -9,9 +9,12 @@ as one body by construction (a common translation), and the force on it is read 
 support reaction. Nodes the segment shares with a neighbouring support (its end
 vertices) stay with that support, so the plate is the open segment.
 
-Incremental Dirichlet data. Before each increment the plate's dofs get u += d(delta) t;
-Newton then iterates from that displacement with corrections that vanish on every
-supported dof (the solver's conditions are homogeneous), so the prescribed values stay.
+Incremental Dirichlet data. Before each increment the displacement is predicted: the
+first increment moves the plate's dofs alone, u += d(delta) t; later ones extrapolate the
+last converged increment of the whole field, u += (d(delta) / d(delta)_last) (u_n - u_n-1),
+which on the plate is exactly d(delta) t. Newton then iterates from that displacement with
+corrections that vanish on every supported dof (the solver's conditions are homogeneous),
+so the prescribed values stay.
 A failing increment is restored and halved, up to ``model.runs.run.PROBE_STEP_CUTS``
 times; after that the experiment stops (the solver stops: evidence about the solver, not
 a proof that no equilibrium exists at that displacement).
@@ -24,10 +27,11 @@ force the plate exerts on the pile along t, beyond what it carried at the gravit
 
 and F_c = the largest F along the path (``model.analysis.critical_force.plate_peak``).
 
-Solver access. The solver has no public prescribed-displacement condition yet (the "fem"
-split adds one); this module uses its displacement ``u``, its supports ``dirichlet_dofs``,
-Newton at a fixed load from the current ``u`` and its commit / restore of the converged
-state, all through :class:`_SolverAccess`, the one place to change when that API lands.
+Solver access: the displacement ``u``, the supports ``dirichlet_dofs``, Newton at a fixed
+load from the current ``u`` (``newton(restart=False)``), ``commit`` / ``restore`` of the
+converged state and the unconstrained residual, all through :class:`_SolverAccess`. (The
+solver's own prescribed-displacement load, ``model.fem.PrescribedDisplacement``, can take
+this module's place once the scene builds it.)
 """
 from __future__ import annotations
 
@@ -56,19 +60,26 @@ class _SolverAccess:
         self.solver.u.x.array[dofs] += amount
         fc.update_ghosts(self.solver.u)
 
+    def displacement(self) -> np.ndarray:
+        return self.solver.u.x.array.copy()
+
+    def add_displacement(self, du: np.ndarray) -> None:
+        self.solver.u.x.array[:] += du
+        fc.update_ghosts(self.solver.u)
+
     def newton_from_current(self):
         s = self.solver
-        s._active = "main"
-        return s._newton(s.reached_load_factor, restart=False)
+        r = s.newton(s.reached_load_factor, load="main", restart=False)
+        return r.converged, r.iterations, r.residual_norms, r.reason
 
     def commit(self) -> None:
-        self.solver._commit()
+        self.solver.commit()
 
     def restore(self) -> None:
-        self.solver._restore(self.solver.reached_load_factor)
+        self.solver.restore()
 
     def reaction(self):
-        return self.solver._unconstrained_residual()
+        return self.solver.problem.unconstrained_residual()
 
 
 def plate_dofs(access: _SolverAccess) -> dict[int, np.ndarray]:
@@ -110,14 +121,21 @@ def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: in
     target, steps = experiment["displacement"], experiment["steps"]
     increment, reached, cuts = target / steps, 0.0, 0
     curve, attempts, stopped = [[0.0, 0.0]], [], None
+    last_step, last_delta = None, 0.0   # the last converged increment of u and of delta
+    u_converged = access.displacement()
     while reached < target * (1 - 1e-12):
         aim = min(target, reached + increment)
-        for comp, dofs in plate.items():
-            access.move(dofs, (aim - reached) * t[comp])
+        if last_step is None:
+            for comp, dofs in plate.items():
+                access.move(dofs, (aim - reached) * t[comp])
+        else:
+            access.add_displacement(last_step * ((aim - reached) / last_delta))
         ok, iterations, norms, reason = access.newton_from_current()
         attempts.append({"delta": aim, "iterations": iterations, "converged": ok, "reason": reason})
         if ok:
             access.commit()
+            u_new = access.displacement()
+            last_step, last_delta, u_converged = u_new - u_converged, aim - reached, u_new
             reached = aim
             curve.append([aim, _push(access, plate, t) - push0])
             say(f"plate: delta {aim:.4e} H, force {curve[-1][1]:.5g}, {iterations} Newton iterations")
@@ -136,5 +154,5 @@ def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: in
                        "displacement_reached": reached, "failure": stopped, "attempts": attempts,
                        "force_max": float(max(forces)), "plate_dofs": int(sum(len(d) for d in plate.values())),
                        "direction": list(t),
-                       "plastic_fraction_after": float(solver._global_mean(solver.plastic_n))})
+                       "plastic_fraction_after": float(solver.global_mean(solver.plastic_n))})
     return experiment
