@@ -28,6 +28,10 @@ def test_the_whole_base_as_plate_translates_the_pile_without_force(tmp_path):
     weight = s["equilibrium"]["weight"]
     assert max(abs(f) for _, f in e["curve_displacement_force"]) < 1e-8 * weight
     assert s["equilibrium"]["relative_error"] < 1e-9
+    # and the whole column above it moves with it, along the push, unattenuated
+    for b in e["column_motion"]:
+        assert b["nodes"] > 0
+        assert b["transmission"] == pytest.approx(1.0, abs=1e-6) and b["angle_to_push_deg"] < 1e-3
 
 
 def test_elastic_pile_plate_force_is_linear_in_the_displacement(tmp_path):

@@ -66,7 +66,7 @@ from .flow_rule import (  # noqa: E402,F401
     FLOW_PSI, FLOW_DILATANCY_PATH, FLOW_REDUCTION_COHESIONS, FLOW_SECOND_PATH_MESHES, flow_meshes,
     flow_rule_runs, FLOW_EXISTENCE, flow_existence_settings, level_overrides)
 from .experiments import (  # noqa: E402,F401
-    EXPERIMENTS, experiment_settings)
+    EXPERIMENTS, experiment_settings, QUICK_EXPERIMENT_MESH, PLATE_REFINE, SENSITIVITY_PILES)
 from .display import (  # noqa: E402,F401
     glue_figure, md_table, pct, deg)
 from .findings import (  # noqa: E402,F401

@@ -1,20 +1,51 @@
 """Chapter 8, the paper's experiments: the study sizes of each build mode (the studies
-run through ``model.runs.experiments`` and the results cache)."""
+run through ``model.runs.experiments``, ``model.runs.plate``, ``model.runs.probe_map`` and
+the results cache), and the sensitivity runs, registered in BOOK_RUNS."""
 from __future__ import annotations
 
-from .mode import QUICK_MESH, quick
+from model.runs import sensitivity
 
+from .mode import QUICK_MESH, quick
+from .runs import BOOK_RUNS
+
+#: coarser meshes of the QUICK builds' plate and probe-map runs (about half the cells of
+#: QUICK_MESH): those studies run many full-pile solves
+QUICK_EXPERIMENT_MESH = ("mesh.size=0.08", "mesh.apex_size=0.02", "mesh.surface_size=0.04")
+#: the second mesh level of the plate study: every mesh size divided by this factor
+PLATE_REFINE = 1.5
 
 #: chapter 8, the paper's experiments: (study, settings) per build mode; each study runs
-#: through model.runs.experiments / model.runs.cache (cached by scene content + code version)
+#: through model.runs / model.runs.cache (cached by scene content + code version).
+#: plate: slopes, base divisions (segment width = base / n), the segments of each division
+#: (None: the outer half, from the axis to the toe), the segments also run on the refined
+#: mesh, the prescribed displacement (units of H) and its increments.
+#: probe map: slopes, normal distances d, radii, the largest force ramped (rho g H^2) and
+#: its increments.
 EXPERIMENTS = {
-    "full": {"segments": 20, "piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2)},
-    "quick": {"segments": 10, "piles": 4, "depths": (0.02, 0.05, 0.1), "levels": (0,)},
+    "full": {"piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2),
+             "plate": {"slopes": (20.0, 30.0), "divisions": (10, 20), "segments": None,
+                       "refined": {10: None}, "displacement": 0.004, "steps": 16},
+             "map": {"slopes": (27.0, 28.0, 29.0, 30.0), "depths": (0.02, 0.05, 0.1, 0.15),
+                     "radii": (0.03, 0.06), "force_max": 0.02, "steps": 8}},
+    "quick": {"piles": 2, "depths": (0.02, 0.1), "levels": (0,),
+              "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": (5, 7, 9),
+                        "refined": {10: (9,)}, "displacement": 0.004, "steps": 8},
+              "map": {"slopes": (27.0, 30.0), "depths": (0.02, 0.1), "radii": (0.03, 0.06),
+                      "force_max": 0.02, "steps": 4}},
 }
+
+#: the sensitivity study's piles: (label, scene) below and at repose
+SENSITIVITY_PILES = (("below repose, θ = 20°", "below-repose"), ("at repose, θ = 30°", "at-repose"))
+BOOK_RUNS.extend([("08", scene, tuple(o)) for _, scene in SENSITIVITY_PILES
+                  for _, _, o in sensitivity.cases() if o])
 
 
 def experiment_settings() -> dict:
-    """The chapter-7 study sizes of this build, plus the mesh overrides of its runs."""
+    """The chapter-8 study sizes of this build, plus the mesh overrides of its runs
+    (``mesh``: the statistical trials and limit loads; ``experiment_mesh``: the plate and
+    the probe map)."""
     settings = dict(EXPERIMENTS["quick" if quick() else "full"])
     settings["mesh"] = list(QUICK_MESH) if quick() else []
+    settings["experiment_mesh"] = list(QUICK_EXPERIMENT_MESH) if quick() else []
+    settings["plate_refine"] = PLATE_REFINE
     return settings

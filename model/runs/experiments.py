@@ -118,6 +118,40 @@ def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log
             "half_width": half_width, "gravity_run": str(gravity)}
 
 
+def plate_sweep(scene: str = "basal-plate", overrides=(), segments=None, log=None) -> dict:
+    """The rigid-plate experiment (``basal_segment.control = "plate"``, ``model.runs.plate``)
+    on each listed segment (default: the outer half of the base, from the axis to the toe).
+
+    Per segment: x-range, whether it holds the toe corner (the last segment), F_c and how
+    the force-displacement path ends (``critical_force.plate_peak``), the displacement
+    reached, the column motion above the plate, the plastic fraction of the gravity state's
+    bottom layer above it, the run folder and time. FE frame; forces in rho g H^2 per unit
+    thickness, displacements in H."""
+    from model.analysis.critical_force import plate_peak
+    from model.scenes.schema import load_scene
+    base = load_scene(scene, list(overrides))
+    n = base["base"]["segments"]
+    segments = list(range(n // 2, n)) if segments is None else list(segments)
+    gravity = cached_scene_run(gravity_only(base), log=log)
+    g = _summary(gravity)
+    half_width = g["parameters"]["geometry"]["height"] / math.tan(math.radians(base["geometry"]["slope_deg"]))
+    bottom = basal_plastic_extent(pathlib.Path(gravity) / "stress_qp.npz", n, half_width)
+    rows = []
+    for i in segments:
+        folder = cached_run(scene, list(overrides) + [f"basal_segment.segment={i}"], log=log)
+        s = _summary(folder)
+        e = s["experiment"]
+        rows.append({"segment": i, "span": e["span"], "toe": i == n - 1, "direction": e["direction"],
+                     **plate_peak(e["curve_displacement_force"], e["completed"]),
+                     "completed": e["completed"], "displacement_reached": e["displacement_reached"],
+                     "curve": e["curve_displacement_force"], "column_motion": e.get("column_motion"),
+                     "bottom_plastic_fraction": bottom[i], "seconds": s["timing_s"]["run_total"],
+                     "failure": e["failure"], "folder": str(folder)})
+    return {"scene": scene, "overrides": list(overrides), "segments": n, "rows": rows,
+            "width": 2 * half_width / n, "half_width": half_width, "bottom_layer": BOTTOM_LAYER,
+            "wedge_opening_angle_deg": g["wedge"].get("opening_angle_deg"), "gravity_run": str(gravity)}
+
+
 def _probe_cuts() -> int:
     from model.runs.run import PROBE_STEP_CUTS
     return PROBE_STEP_CUTS

@@ -105,7 +105,39 @@ def _push(access, plate, direction) -> float:
     return access.solver.comm.allreduce(local, op=MPI.SUM)
 
 
-def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: int) -> dict:
+#: bins of the column above the plate (by height, from the base to the free surface)
+COLUMN_BINS = 5
+
+
+def column_motion(nodes: np.ndarray, du: np.ndarray, span, direction, delta: float, surface_height,
+                  bins: int = COLUMN_BINS) -> list[dict]:
+    """The pushed pile's displacement increment ``du`` (from the gravity state) in the
+    column above the plate: the nodes whose line through them along the push direction t
+    meets the base inside the plate's ``span``, in ``bins`` bins of relative height
+    y / y_surface(x_base). Per bin: mean transmission du . t / delta (1: the column moves
+    with the plate, unattenuated) and the mean angle between du and t (degrees; 0: along
+    the push, the slip direction of the outer wedge). FE frame (y up), owned nodes."""
+    t = np.asarray(direction, dtype=float)
+    x, y = nodes[:, 0], nodes[:, 1]
+    x_base = x - y * t[0] / t[1]
+    inside = (x_base >= span[0]) & (x_base <= span[1]) & (y > 0)
+    top = surface_height(x)
+    rel = np.where(inside, y / np.maximum(top, 1e-12), -1.0)
+    along = du @ t
+    norm = np.linalg.norm(du, axis=1)
+    angle = np.degrees(np.arccos(np.clip(along / np.maximum(norm, 1e-300), -1.0, 1.0)))
+    profile = []
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = inside & (rel > lo) & (rel <= hi + 1e-12)
+        profile.append({"height_from": float(lo), "height_to": float(hi), "nodes": int(sel.sum()),
+                        "transmission": float(np.mean(along[sel]) / delta) if sel.any() and delta else None,
+                        "angle_to_push_deg": float(np.mean(angle[sel])) if sel.any() else None})
+    return profile
+
+
+def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: int,
+                surface_height=None) -> dict:
     """Move the plate from the converged gravity state (module docstring); record the
     force-displacement curve [delta, F] and whether the whole displacement was reached."""
     access = _SolverAccess(solver)
@@ -118,6 +150,7 @@ def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: in
         if comp not in plate and abs(t[comp]) > 1e-12:
             raise ValueError(f"the plate's direction has a component {comp} that its support does not hold")
     push0 = _push(access, plate, t)
+    u_gravity = access.displacement()
     target, steps = experiment["displacement"], experiment["steps"]
     increment, reached, cuts = target / steps, 0.0, 0
     curve, attempts, stopped = [[0.0, 0.0]], [], None
@@ -150,6 +183,11 @@ def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: in
                 break
             increment /= 2
     forces = [f for _, f in curve]
+    if surface_height is not None and reached > 0:
+        n_nodes = solver.V.dofmap.index_map.size_local
+        du = (access.displacement() - u_gravity).reshape(-1, 2)[:n_nodes]
+        nodes = fc.node_coordinates(solver.V)[:n_nodes]
+        experiment["column_motion"] = column_motion(nodes, du, experiment["span"], t, reached, surface_height)
     experiment.update({"control": "plate", "curve_displacement_force": curve, "completed": stopped is None,
                        "displacement_reached": reached, "failure": stopped, "attempts": attempts,
                        "force_max": float(max(forces)), "plate_dofs": int(sum(len(d) for d in plate.values())),

@@ -38,7 +38,7 @@ from meshes.pile import SEGMENT_TAG0, pile_msh_path
 from model import limit_load
 from model.fem import compat as fc
 from model.fem.solver import ElastoplasticSolver, ProbeLoad, SolveFailed, quadrature_degree_for
-from model.runs import states
+from model.runs import plate, states
 from model.runs.field_series import FieldSeries
 from model.runs.general_problem import run_general
 from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise, say_to, solve_summary,
@@ -116,6 +116,12 @@ def _wedge_check(scene: dict, data: dict, converged: bool):
         return {"skipped": str(exc)}
 
 
+def _surface_height(problem):
+    """y of the free surface above x (FE frame): H - |x| tan(theta), 0 beyond the toe."""
+    height, slope = problem.height, math.tan(math.radians(problem.mesh_spec.slope_deg))
+    return lambda x: np.clip(height - np.abs(x) * slope, 0.0, None)
+
+
 def _experiment_load(problem, scene, domain, facet_tags):
     """The probe of a pile experiment as a solver ProbeLoad plus its monitor form.
 
@@ -132,7 +138,7 @@ def _experiment_load(problem, scene, domain, facet_tags):
         if seg["control"] == "plate":   # a rigid plate, displacement controlled (model.runs.plate): no load
             return None, {"kind": "basal_segment", "control": "plate", "tag": tag, "direction": direction,
                           "displacement": seg["displacement"], "steps": seg["steps"], "span": (lo, hi),
-                          "measure": None}
+                          "measure": None, "surface_height": _surface_height(problem)}
         amplitude = seg["force"] / (hi - lo)
         load = ProbeLoad(tractions=[((tag,), lambda x, n: ufl.as_vector([amplitude * direction[0],
                                                                           amplitude * direction[1]]))])
@@ -168,9 +174,9 @@ def _experiment_phase(solver, experiment, say):
     the gravity state). Stops at the first increment that cannot be held. A rigid plate
     (``basal_segment.control = "plate"``) is displacement controlled instead (``model.runs.plate``)."""
     if experiment.get("control") == "plate":
-        from model.runs import plate
         experiment.pop("measure")
-        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, max_iterations=PROBE_ITERATIONS)
+        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, max_iterations=PROBE_ITERATIONS,
+                                 surface_height=experiment.pop("surface_height"))
     if experiment["kind"] == "basal_segment":
         reaction = solver.release_support("segment")
         experiment["gravity_reaction"] = [float(r) for r in reaction]
@@ -449,6 +455,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
 
     if experiment is not None and "measure" in experiment:   # gravity stopped: no experiment was made
         experiment.pop("measure")
+        experiment.pop("surface_height", None)
         experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
                            "failure": "not made: the gravity solve did not converge"})
     observer.finish()
