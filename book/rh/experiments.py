@@ -8,30 +8,29 @@ from model.runs import sensitivity
 from .mode import QUICK_MESH, quick
 from .runs import BOOK_RUNS
 
-#: coarser meshes of the QUICK builds' plate and probe-map runs (about half the cells of
-#: QUICK_MESH): those studies run many full-pile solves
-QUICK_EXPERIMENT_MESH = ("mesh.size=0.08", "mesh.apex_size=0.02", "mesh.surface_size=0.04")
+#: coarser meshes of the QUICK builds' plate, probe-map and trial runs (about a third of
+#: the cells of QUICK_MESH): those studies run many full-pile solves
+QUICK_EXPERIMENT_MESH = ("mesh.size=0.1", "mesh.apex_size=0.03", "mesh.surface_size=0.05")
 #: the second mesh level of the plate study: every mesh size divided by this factor
 PLATE_REFINE = 1.5
 
 #: chapter 8, the paper's experiments: (study, settings) per build mode; each study runs
 #: through model.runs / model.runs.cache (cached by scene content + code version).
-#: plate: slopes, base divisions (segment width = base / n), the segments of each division
-#: (None: the outer half, from the axis to the toe), the segments also run on the refined
-#: mesh, the prescribed displacement (units of H) and its increments.
-#: probe map: slopes, normal distances d, radii, the largest force ramped (rho g H^2) and
-#: its increments.
+#: piles, depths: the direct statistical trials (the depths are also the map's).
+#: plate: slopes, base divisions n (segment width = base / n) with the segments run for
+#: each (None: the outer half, from the axis to the toe), the segments also run on the
+#: refined mesh, the prescribed displacement (units of H) and its increments.
+#: map: slopes, probe radii, the largest force ramped (rho g H^2) and its increments.
 EXPERIMENTS = {
-    "full": {"piles": 8, "depths": (0.02, 0.04, 0.06, 0.1, 0.15), "levels": (0, 1, 2),
-             "plate": {"slopes": (20.0, 30.0), "divisions": (10, 20), "segments": None,
-                       "refined": {10: None}, "displacement": 0.004, "steps": 16},
-             "map": {"slopes": (27.0, 28.0, 29.0, 30.0), "depths": (0.02, 0.05, 0.1, 0.15),
-                     "radii": (0.03, 0.06), "force_max": 0.02, "steps": 8}},
+    "full": {"piles": 6, "depths": (0.02, 0.06, 0.15), "levels": (0, 1, 2),
+             "plate": {"slopes": (20.0, 30.0), "divisions": (10, 20),
+                       "segments": {10: None, 20: (11, 13, 15, 17, 19)},
+                       "refined": {10: (7, 9)}, "displacement": 0.004, "steps": 16},
+             "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06), "force_max": 0.02, "steps": 8}},
     "quick": {"piles": 2, "depths": (0.02, 0.1), "levels": (0,),
-              "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": (5, 7, 9),
+              "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": {10: (5, 7, 9)},
                         "refined": {10: (9,)}, "displacement": 0.004, "steps": 8},
-              "map": {"slopes": (27.0, 30.0), "depths": (0.02, 0.1), "radii": (0.03, 0.06),
-                      "force_max": 0.02, "steps": 4}},
+              "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06), "force_max": 0.02, "steps": 4}},
 }
 
 #: the sensitivity study's piles: (label, scene) below and at repose

@@ -18,12 +18,18 @@ x = 0, y up, tension positive) for positions and forces.
    with where the gravity state's bottom layer is plastic (:func:`basal_plastic_extent`)
    and with the surface wedge's opening angle extrapolated from the apex to the base.
 
+   :func:`plate_sweep` runs the same experiment with a rigid plate under displacement
+   control (``basal_segment.control = "plate"``, ``model.runs.plate``): F_c is the largest
+   force along the plate's force-displacement path, and the column above the plate records
+   how the pushed pile moves (the kinematic test of the wedge's slip direction).
+
 2. Statistical test (section 4), :func:`failure_probability`: piles built at random
    angles theta ~ U[phi - delta, phi] (Bagnold hysteresis angle delta), and the same
    small outward horizontal body force (the paper's localized force in +r) applied at
    increasing distance d from the flank, normal to it, at a fixed place along the flank.
    Each (pile, d) is one Bernoulli trial: failure = the force cannot be held. The
-   failure probability against d comes with Wilson 95 % intervals.
+   failure probability against d comes with Wilson 95 % intervals. The critical force
+   itself, as a map F_c(d, theta), is ``model.runs.probe_map``.
 """
 from __future__ import annotations
 
