@@ -2,7 +2,7 @@
 solves, and JSON output.
 
 Nothing here changes the model: the solver is built exactly as ``model.runs.run.run_scene``
-builds it (``problem_from_scene`` -> ``ElastoplasticSolver``); the split of a Newton
+builds it (``model.runs.pile_solver``: ``mesh_pile`` -> ``pile_solver``); the split of a Newton
 iteration (residual / Jacobian assembly, strain evaluation, scatter, line search, commit,
 factorisation, linear solve) is read from the solver's own dolfinx timers
 (``model.fem.timing.TIMERS``, via ``model.fem.timer_totals`` before and after a solve),
@@ -34,6 +34,7 @@ PETSc.Log.begin()  # event log for the LU split (cheap; must start before any so
 
 import numpy as np  # noqa: E402
 
+from model.core import switches  # noqa: E402
 from model.core.io import write_json as write_json_file  # noqa: E402
 from model.core.provenance import code_version, source_digest  # noqa: E402
 
@@ -41,7 +42,6 @@ BENCH_DIR = pathlib.Path(__file__).resolve().parent
 REPO = BENCH_DIR.parent
 
 RESULTS_DIR = BENCH_DIR / "results"
-QUICK_ENV = ("BENCH_QUICK", "SANDPILE_QUICK")
 
 #: the graded mesh of both default scenes (mesh.size, apex_size, surface_size), in H
 DEFAULT_SIZES = (0.03, 0.005, 0.015)
@@ -53,7 +53,7 @@ LU_EVENTS = ("MatLUFactorSym", "MatLUFactorNum", "MatSolve", "PCSetUp", "KSPSolv
 
 def quick() -> bool:
     """QUICK mode: ``BENCH_QUICK=1`` (``make bench QUICK=1``) or ``SANDPILE_QUICK=1``."""
-    return any(os.environ.get(k, "0").strip().lower() in ("1", "true", "yes", "on") for k in QUICK_ENV)
+    return switches.quick("BENCH_QUICK")
 
 
 def results_dir(quick_mode: bool | None = None) -> pathlib.Path:
@@ -192,9 +192,8 @@ class Problem:
     def __init__(self, scene_name: str, overrides=(), comm=None):
         from mpi4py import MPI
 
-        from meshes.pile import pile_msh_path
-        from model.fem import compat as fc
         from model.runs.pile_problem import problem_from_scene
+        from model.runs.pile_solver import mesh_pile
         from model.scenes.schema import load_scene
 
         self.comm = comm or MPI.COMM_WORLD
@@ -202,23 +201,19 @@ class Problem:
         self.overrides = list(overrides)
         self.scene = load_scene(scene_name, self.overrides)
         self.problem = problem_from_scene(self.scene)
-        t0 = time.perf_counter()
-        msh = pile_msh_path(self.problem.mesh_spec) if self.comm.rank == 0 else None
-        msh = self.comm.bcast(msh, root=0)
-        self.domain, _, self.facet_tags = fc.mesh_from_msh(msh, self.comm)
-        self.mesh_seconds = time.perf_counter() - t0
-        self.cells = self.comm.allreduce(fc.num_owned_cells(self.domain))
+        self.mesh = mesh_pile(self.problem.mesh_spec, self.comm)
+        self.domain, self.facet_tags = self.mesh.domain, self.mesh.facet_tags
+        self.mesh_seconds = self.mesh.seconds
+        self.cells = self.mesh.cells
 
     def solver(self, elastic_only=False, record_trials=False, settings=None, material=None):
         import copy
 
-        from model.fem.solver import ElastoplasticSolver
+        from model.runs.pile_solver import pile_solver
         p = self.problem
         timed = TimedMaterial(material or p.material, record=record_trials)
         settings = copy.deepcopy(settings or p.newton)
-        s = ElastoplasticSolver(self.domain, self.facet_tags, timed, list(p.supports),
-                                unit_weight=p.unit_weight, degree=p.degree, settings=settings,
-                                elastic_only=elastic_only)
+        s = pile_solver(p, self.mesh, material=timed, settings=settings, elastic_only=elastic_only)
         s.bench_material = timed
         return s
 

@@ -17,9 +17,10 @@ The rooms, each importable alone (dependencies point down this list):
 * ``update``: constitutive-update variants and the explicit :class:`UpdateMode`;
 * ``state``: the converged :class:`MaterialState` (commit) and the trial state;
 * ``problem``: forms, loads (:class:`ProbeLoad`), supports (:class:`DirichletSpec`),
-  assembly and reactions;
+  prescribed plate displacements (:class:`PrescribedDisplacement`), assembly and reactions;
 * ``linear``: the KSP of each Newton iteration;
 * ``newton``: :class:`NewtonSettings`, :class:`NewtonResult`, the line search and the loop;
+* ``snes``: the same Newton through PETSc SNES (``settings.nonlinear_solver = "snes"``);
 * ``continuation``: viscous and dilatancy continuations, functions of explicit state;
 * ``stepping``: load stepping, step cuts, :class:`SolveFailed`, the first-yield jump;
 * ``construction``, ``stored_state``: layers, and states saved and loaded by position.
@@ -36,19 +37,24 @@ import numpy as np
 from mpi4py import MPI
 
 from model.constitutive.material import MohrCoulomb
-from model.fem import compat as fc
-from model.fem import construction, continuation, stepping, stored_state
+import model.fem.compat as fc
+import model.fem.construction as construction
+import model.fem.continuation as continuation
+import model.fem.stepping as stepping
+import model.fem.stored_state as stored_state
 from model.fem.construction import SOFT_FILLER
 from model.fem.linear import LinearSolver
 from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, newton
-from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, ProbeLoad
+from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
 from model.fem.quadrature import QuadratureFields, quadrature_degree_for
+from model.fem.snes import SnesNewton
 from model.fem.state import MaterialState, TrialState
 from model.fem.stepping import SolveFailed, StepRecord
 from model.fem.timing import Counters, Timings, timed
 from model.fem.update import UpdateMode, partly_placed, plastic_stress, plastic_tangent, trial_stress
 
-__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad", "SolveFailed",
+__all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad",
+           "PrescribedDisplacement", "SolveFailed",
            "StepRecord", "UpdateMode", "quadrature_degree_for", "SOFT_FILLER"]
 
 
@@ -79,7 +85,7 @@ class ElastoplasticSolver:
         if not gravity and not tractions and probe is None:
             raise ValueError("no load: gravity is off and there are no tractions and no probe")
         self.domain, self.comm = domain, domain.comm
-        self.material = material
+        self._material = material
         self.settings = settings or NewtonSettings()
         self.degree, self.elastic_only = degree, elastic_only
         self.log = log or (lambda line: None)
@@ -108,6 +114,7 @@ class ElastoplasticSolver:
                                        degree, self.timings, self.counters)
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
                                    null_pivots=self.construction, timings=self.timings)
+        self._snes_driver, self._snes_key = None, None
 
     # ----------------------------------------------------- problem, by its old names
     gravity = property(lambda self: self.problem.loads.gravity)
@@ -137,6 +144,32 @@ class ElastoplasticSolver:
     plastic_strain = property(lambda self: self.state_n.plastic_strain)
     plastic_strain_eq = property(lambda self: self.state_n.plastic_strain_eq)
     placed = property(lambda self: self.state_n.placed)
+
+    @property
+    def material(self) -> MohrCoulomb:
+        """The material of the problem (its inviscid law is :meth:`mode`)."""
+        return self._material
+
+    def change_material(self, material: MohrCoulomb) -> None:
+        """The problem changes to ``material`` from now on (e.g. a lower cohesion on a
+        cohesion-reduction path); the converged state is kept, so the next Newton attempt
+        (``newton(..., restart=False)``) solves the new problem from it. The elastic
+        constants must stay (the trial stresses of the converged state are built with C):
+        ValueError otherwise."""
+        if not np.array_equal(material.elastic_stiffness(), self.stiffness):
+            raise ValueError(f"change_material: E and nu must stay ({self._material.E}, {self._material.nu}), "
+                             f"got ({material.E}, {material.nu})")
+        self._material = material
+
+    def hold_reached(self, load: str, value: float) -> None:
+        """Declare the factor of ``load`` applied and converged at ``value`` without a
+        solve (a layered pour holds the main factor, the placed material's weight, at 1
+        from the start: nothing is placed yet, so the state is in equilibrium)."""
+        self.problem.factor(load).value = value
+        if load == "main":
+            self.reached_load_factor = value
+        else:
+            self.reached_probe_factor = value
 
     def mode(self) -> UpdateMode:
         """The update mode of the problem itself: the inviscid law of ``material``."""
@@ -224,19 +257,31 @@ class ElastoplasticSolver:
                max_iterations: int | None = None, stall: int = 0, mode: UpdateMode | None = None) -> NewtonResult:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
-        return newton(self, load, load_factor, mode or self.mode(), self.settings, restart=restart, rtol=rtol,
-                      max_iterations=max_iterations, stall=stall, line_search=backtracking_line_search,
-                      alphas=self.line_search_steps)
+        attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
+                       line_search=backtracking_line_search, alphas=self.line_search_steps)
+        if self.settings.nonlinear_solver == "snes":
+            return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), self.settings, **attempt)
+
+    def _snes(self) -> SnesNewton:
+        """The SNES of the current settings (built at first use, rebuilt when the linear
+        solver or the PETSc options change)."""
+        key = (self.settings.linear_solver, tuple(sorted(self.settings.petsc_options.items())))
+        if self._snes_key != key:
+            if self._snes_driver is not None:
+                self._snes_driver.destroy()
+            self._snes_driver = SnesNewton(self, self.comm, self.problem.A, self.problem.b, key[0], self.construction,
+                                           self.settings.petsc_options, self.timings, self.counters)
+            self._snes_key = key
+        return self._snes_driver
 
     def viscous_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The Duvaut-Lions continuation at a fixed factor, from the converged state."""
-        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings,
-                                                 self.log, self.line_search_steps)
+        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def dilatancy_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
         """The continuation in psi from phi down at a fixed factor, from the converged state."""
-        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings,
-                                                   self.log, self.line_search_steps)
+        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings, self.log)
 
     def commit(self) -> None:
         """Accept the current iterate as the converged state (displacement included)."""
@@ -304,6 +349,10 @@ class ElastoplasticSolver:
         positive): the residual without supports summed there; it equals the weight only
         if the free-dof residual vanishes, so it checks the converged state."""
         return self.problem.reaction_sum(base_dofs_y)
+
+    def reaction(self, name: str) -> np.ndarray:
+        """[Fx, Fy] the prescribed-displacement plate ``name`` exerts on the body (FE frame)."""
+        return self.problem.reaction(name)
 
     def external_force_y(self) -> float:
         """Sum of the vertical external nodal forces at the current factors (y up)."""
