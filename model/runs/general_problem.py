@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import pathlib
 import time
+from collections.abc import Callable
 
 import ufl
 from mpi4py import MPI
@@ -37,17 +38,21 @@ from model.fem.solver import SolveFailed
 from model.runs.outputs import default_out_dir, say_to, solve_summary, write_run_folder
 from model.runs.pile_problem import material_of, newton_settings
 from model.scenes.schema import SceneError
-from model.scenes.typed import typed_scene
+from model.scenes.typed import Scene, typed_scene
 
 
-def mesh_path(scene: dict) -> pathlib.Path:
-    path = pathlib.Path(scene["domain"]["msh"])
-    if not path.is_absolute() and scene.get("source"):
-        path = pathlib.Path(scene["source"]).parent / path
+def mesh_path(scene: dict | Scene) -> pathlib.Path:
+    """The scene's mesh file: domain.msh, relative to the scene file's folder unless absolute."""
+    scene = typed_scene(scene)
+    path = pathlib.Path(scene.domain.msh)
+    if not path.is_absolute() and scene.source:
+        path = pathlib.Path(scene.source).parent / path
     return path
 
 
-def _traction(load: dict):
+def _traction(load) -> Callable:
+    """The traction t(x, n) of a [loads.<name>] table (FE frame): pressure p gives t = -p n
+    (compression positive), traction [tx, ty] a constant vector."""
     if "pressure" in load:
         p = float(load["pressure"])
         return lambda x, n: -p * n
@@ -55,21 +60,28 @@ def _traction(load: dict):
     return lambda x, n: ufl.as_vector([tx, ty])
 
 
-def _conditions(scene: dict) -> dict:
+def _conditions(boundaries) -> dict:
+    """{group (tag or physical name): condition} of a [boundaries] table, 'traction:<load>'
+    as ('traction', load)."""
     out = {}
-    for group, condition in scene["boundaries"].items():
+    for group, condition in boundaries.items():
         key = int(group) if group.isdigit() else group
         out[key] = ("traction", condition.split(":", 1)[1]) if condition.startswith("traction:") else condition
     return out
 
 
-def check_general(scene: dict, comm=MPI.COMM_WORLD) -> dict:
+def _loads(scene: Scene) -> dict:
+    """{load name: traction function} of the scene's [loads] tables."""
+    return {name: _traction(load) for name, load in (scene.loads or {}).items()}
+
+
+def check_general(scene: dict | Scene, comm=MPI.COMM_WORLD) -> dict:
     """Read the file's physical groups and validate the mapping (no dolfinx object yet)."""
+    scene = typed_scene(scene)
     path = mesh_path(scene)
     try:
         groups = limit_load.physical_groups(path, comm)
-        limit_load.resolve_conditions(groups, _conditions(scene), {n: _traction(v) for n, v in
-                                                                   scene.get("loads", {}).items()})
+        limit_load.resolve_conditions(groups, _conditions(scene.boundaries), _loads(scene))
     except limit_load.ProblemDefinitionError as exc:
         raise SceneError(f"domain.msh / boundaries: {exc}") from None
     return {"path": path, "groups": groups}
@@ -79,8 +91,8 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     """Solve a general-mesh scene and write summary.json (+ fields.xdmf, log.txt)."""
     t_start = time.perf_counter()
     out_dir = pathlib.Path(out_dir) if out_dir is not None else default_out_dir(scene, overrides)
-    check_general(scene, comm)
     typed = typed_scene(scene)   # each part below reads its own section
+    check_general(typed, comm)
     effects = typed.effects
     loading = typed.loading
     mode = loading.mode
@@ -93,9 +105,9 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     if mode == "ramp-to-collapse":
         settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
                                                   linear_solver=settings.linear_solver)
-    loads = {n: _traction(v) for n, v in scene.get("loads", {}).items()}
+    loads = _loads(typed)
     try:
-        problem = limit_load.build_problem(mesh_path(scene), _conditions(scene), material_of(typed.material),
+        problem = limit_load.build_problem(mesh_path(typed), _conditions(typed.boundaries), material_of(typed.material),
                                            loads=loads, unit_weight=unit_weight, degree=typed.solver.degree,
                                            settings=settings, log=say, comm=comm, live_load=live,
                                            elastic_only="plasticity" not in effects)
@@ -103,7 +115,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
         raise SceneError(f"domain.msh / boundaries: {exc}") from None
     solver = problem.solver
     sizes = solver.mesh_sizes()
-    say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, mesh {mesh_path(scene).name}, "
+    say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, mesh {mesh_path(typed).name}, "
         f"effects {', '.join(effects)}, mode {mode}")
     converged, failure, collapse = True, None, None
     try:
@@ -124,7 +136,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     if comm.rank == 0:
         summary = solve_summary(scene, overrides, solver, sizes, effects, converged, failure, collapse)
         summary.update({
-            "mesh_file": str(mesh_path(scene)),
+            "mesh_file": str(mesh_path(typed)),
             "mode": mode,
             "probe_factor_reached": float(solver.reached_probe_factor),
             "plastic_point_fraction": plastic_mean,
