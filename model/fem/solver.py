@@ -17,9 +17,10 @@ The rooms, each importable alone (dependencies point down this list):
 * ``update``: constitutive-update variants and the explicit :class:`UpdateMode`;
 * ``state``: the converged :class:`MaterialState` (commit) and the trial state;
 * ``problem``: forms, loads (:class:`ProbeLoad`), supports (:class:`DirichletSpec`),
-  assembly and reactions;
+  prescribed plate displacements (:class:`PrescribedDisplacement`), assembly and reactions;
 * ``linear``: the KSP of each Newton iteration;
 * ``newton``: :class:`NewtonSettings`, :class:`NewtonResult`, the line search and the loop;
+* ``snes``: the same Newton through PETSc SNES (``settings.nonlinear_solver = "snes"``);
 * ``continuation``: viscous and dilatancy continuations, functions of explicit state;
 * ``stepping``: load stepping, step cuts, :class:`SolveFailed`, the first-yield jump;
 * ``construction``, ``stored_state``: layers, and states saved and loaded by position.
@@ -84,7 +85,7 @@ class ElastoplasticSolver:
         if not gravity and not tractions and probe is None:
             raise ValueError("no load: gravity is off and there are no tractions and no probe")
         self.domain, self.comm = domain, domain.comm
-        self.material = material
+        self._material = material
         self.settings = settings or NewtonSettings()
         self.degree, self.elastic_only = degree, elastic_only
         self.log = log or (lambda line: None)
@@ -143,6 +144,32 @@ class ElastoplasticSolver:
     plastic_strain = property(lambda self: self.state_n.plastic_strain)
     plastic_strain_eq = property(lambda self: self.state_n.plastic_strain_eq)
     placed = property(lambda self: self.state_n.placed)
+
+    @property
+    def material(self) -> MohrCoulomb:
+        """The material of the problem (its inviscid law is :meth:`mode`)."""
+        return self._material
+
+    def change_material(self, material: MohrCoulomb) -> None:
+        """The problem changes to ``material`` from now on (e.g. a lower cohesion on a
+        cohesion-reduction path); the converged state is kept, so the next Newton attempt
+        (``newton(..., restart=False)``) solves the new problem from it. The elastic
+        constants must stay (the trial stresses of the converged state are built with C):
+        ValueError otherwise."""
+        if not np.array_equal(material.elastic_stiffness(), self.stiffness):
+            raise ValueError(f"change_material: E and nu must stay ({self._material.E}, {self._material.nu}), "
+                             f"got ({material.E}, {material.nu})")
+        self._material = material
+
+    def hold_reached(self, load: str, value: float) -> None:
+        """Declare the factor of ``load`` applied and converged at ``value`` without a
+        solve (a layered pour holds the main factor, the placed material's weight, at 1
+        from the start: nothing is placed yet, so the state is in equilibrium)."""
+        self.problem.factor(load).value = value
+        if load == "main":
+            self.reached_load_factor = value
+        else:
+            self.reached_probe_factor = value
 
     def mode(self) -> UpdateMode:
         """The update mode of the problem itself: the inviscid law of ``material``."""
@@ -231,11 +258,10 @@ class ElastoplasticSolver:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
         ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
         attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
-                       alphas=self.line_search_steps)
+                       line_search=backtracking_line_search, alphas=self.line_search_steps)
         if self.settings.nonlinear_solver == "snes":
             return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
-        return newton(self, load, load_factor, mode or self.mode(), self.settings,
-                      line_search=backtracking_line_search, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), self.settings, **attempt)
 
     def _snes(self) -> SnesNewton:
         """The SNES of the current settings (built at first use, rebuilt when the linear
