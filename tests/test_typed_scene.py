@@ -33,6 +33,8 @@ def test_defaults_absent_keys_and_overrides():
     assert (plain.loading.mode, plain.loading.target, plain.loading.collapse_rtol) == ("steps", 1.0, 0.01)
     assert plain.loading.initial_factor == 1.0 and plain.loading.collapse_load == "gravity"
     assert plain.construction is None and not plain.layered and plain.probe is None
+    assert plain.has("plasticity") and not plain.has("body_force_probe")
+    assert load_typed_scene("surface-probe").has("body_force_probe")
     assert load_typed_scene("below-repose", ["material.dilatancy_deg=10"]).material.dilatancy_deg == 10.0
 
 
