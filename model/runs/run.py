@@ -382,7 +382,11 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     if layered:   # the solver's second load factor ramps each new layer's weight
         problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
                                                                           viscous_continuation="never"))
-    solver = pile_solver(problem, mesh, log=say, probe=probe_load,
+    settings = problem.newton
+    if typed.loading.mode == "ramp-to-collapse":   # the bracketing searches the load (limit_load)
+        settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
+                                                  linear_solver=settings.linear_solver)
+    solver = pile_solver(problem, mesh, settings=settings, log=say, probe=probe_load,
                          filler_stiffness=typed.construction.filler_stiffness if layered else None)
     sizes = solver.mesh_sizes()
     series = (FieldSeries(solver, problem.mesh_spec.half, problem.material.cohesion, problem.material.friction_deg)
@@ -409,8 +413,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             say(f"STOPPED: {exc}")
     elif typed.loading.mode == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
-        solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
-                                                         linear_solver=solver.settings.linear_solver)
         wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, mesh.msh, {}, {}, {},
                                               problem.unit_weight)
         result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=typed.loading.initial_factor,
