@@ -2,7 +2,7 @@
 
 The named configuration (newtonls, line search basic with the project's backtracking as
 the pre-check) must make the same iterations as the project's own loop and reach the same
-state bit for bit; a PETSc line search from ``petsc_options`` is another path to the
+state bit for bit (in serial: parallel MUMPS itself is not reproducible in the last bits); a PETSc line search from ``petsc_options`` is another path to the
 same (unique, associated-flow) solution, to the solver tolerance; bad options are refused
 before any computation.
 """
@@ -16,7 +16,12 @@ import pytest
 from conftest import COARSE
 
 
+_MESHES = {}
+
+
 def _solve(scene, *overrides, **settings):
+    """A coarse solve; the mesh is read once per scene and overrides (one partition under
+    MPI, so that two solves compare point by point)."""
     from meshes.pile import pile_msh_path
     from model.fem import ElastoplasticSolver
     from model.fem import compat as fc
@@ -24,12 +29,19 @@ def _solve(scene, *overrides, **settings):
     from model.scenes.schema import load_scene
 
     problem = problem_from_scene(load_scene(scene, COARSE + list(overrides)))
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    key = (scene, overrides)
+    if key not in _MESHES:
+        _MESHES[key] = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
+    domain, _, facet_tags = _MESHES[key]
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  unit_weight=problem.unit_weight, degree=problem.degree,
                                  settings=dataclasses.replace(problem.newton, **settings))
     solver.solve(problem.steps)
     return solver
+
+
+def _without_norms(stages):
+    return [{k: v for k, v in st.items() if k not in ("residual_norms", "first_attempt")} for st in stages]
 
 
 @pytest.mark.parametrize("scene, overrides", [("at-repose", ()), ("below-repose", ("material.cohesion=0.05",)),
@@ -42,11 +54,14 @@ def test_snes_named_configuration_reproduces_the_project_loop(scene, overrides):
     snes = _solve(scene, *overrides, nonlinear_solver="snes")
     assert [s.iterations for s in snes.steps] == [s.iterations for s in loop.steps]
     assert [s.converged for s in snes.steps] == [s.converged for s in loop.steps]
-    assert [s.stages for s in snes.steps] == [s.stages for s in loop.steps]   # continuations too
+    assert [_without_norms(s.stages) for s in snes.steps] == [_without_norms(s.stages) for s in loop.steps]
     assert snes.line_search_steps == loop.line_search_steps
-    # bit for bit: the same arithmetic, the backtracking included
-    assert [s.residual_norms for s in snes.steps] == [s.residual_norms for s in loop.steps]
-    assert np.array_equal(snes.stress_n, loop.stress_n) and np.array_equal(snes.u.x.array, loop.u.x.array)
+    if loop.comm.size == 1:
+        # bit for bit: the same arithmetic, the backtracking included
+        assert [s.residual_norms for s in snes.steps] == [s.residual_norms for s in loop.steps]
+        assert np.array_equal(snes.stress_n, loop.stress_n) and np.array_equal(snes.u.x.array, loop.u.x.array)
+    else:   # parallel MUMPS is not reproducible in the last bits (two runs of the loop differ)
+        assert np.abs(snes.stress_n - loop.stress_n).max() <= 1e-10 * np.abs(loop.stress_n).max()
     # the cost per iteration is the loop's: no residual evaluated twice
     assert snes.counters.residual_assemblies == loop.counters.residual_assemblies
 

@@ -12,7 +12,8 @@ same :class:`~model.fem.newton.NonlinearSystem`:
   iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
 
 The named configuration :data:`PROJECT_CONFIGURATION` reproduces the project's loop bit
-for bit: line search ``basic`` (x_new = x - y) with the loop's own line search (by default
+for bit (on one rank; on several, MUMPS's own factorisation is not reproducible in the last
+bits, so two runs of the loop differ as much): line search ``basic`` (x_new = x - y) with the loop's own line search (by default
 ``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4 alpha)
 ||R_before||, the same function on the same vectors) as the line-search pre-check, which
 hands PETSc the accepted trial as x with y = 0; the trial's residual is reused, so an iteration costs
@@ -81,7 +82,7 @@ class SnesNewton:
                     "line_search": line_search,
                     "rtol": settings.rtol if rtol is None else rtol, "reason": None, "norms": [],
                     "max_iterations": settings.max_iterations if max_iterations is None else max_iterations,
-                    "reference": system.external_norm(), "evaluated": None, "callbacks": 0.0}
+                    "reference": system.external_norm(), "evaluated": None, "fnorm": None, "callbacks": 0.0}
         self.snes.setTolerances(max_it=self.run["max_iterations"])
         system.u.vector.copy(self.x)
         t0 = time.perf_counter()
@@ -120,6 +121,7 @@ class SnesNewton:
             system.update(run["mode"], tangent=False)
             system.assemble_residual()
         run["evaluated"] = None
+        run["fnorm"] = self.b.norm()   # (the loop's own norm; PETSc's split reduction may differ in the last bit)
         self.b.copy(F)
         run["callbacks"] += time.perf_counter() - t0
 
@@ -156,7 +158,7 @@ class SnesNewton:
 
     def _converged(self, snes, it, norms):
         run = self.run
-        fnorm = norms[2]
+        fnorm = run["fnorm"] if run["fnorm"] is not None else norms[2]
         run["norms"].append(fnorm)
         s = run["settings"]
         stop = stop_reason(fnorm, run["norms"], it, run["reference"], s.atol, run["rtol"], run["max_iterations"],
