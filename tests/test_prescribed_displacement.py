@@ -114,3 +114,40 @@ def test_bad_plate_directions_are_refused():
         PrescribedDisplacement("plate", (TOP,), direction=(1.0, 1.0))
     with pytest.raises(ValueError, match="amplitude"):
         PrescribedDisplacement("plate", (TOP,), direction=(0.0, 1.0), amplitude=0.0)
+
+
+def test_a_failing_plate_step_is_cut_and_the_last_converged_state_kept():
+    """A plate step that Newton cannot finish in its iteration budget is halved like a load
+    step; when the cuts run out the solve stops at the last converged plate displacement,
+    and the plate's nodes are exactly there (u = mu_reached delta t)."""
+    from model.constitutive.material import MohrCoulomb
+    from model.fem import DirichletSpec, NewtonSettings, PrescribedDisplacement, ProbeLoad, SolveFailed
+    from model.fem import ElastoplasticSolver
+    from model.fem import compat as fc
+
+    delta, t = 2e-3, (1.0, 0.0)   # the top dragged sideways over a fixed base: a shear zone forms
+    domain, tags = fc.rectangle_mesh(WIDTH, HEIGHT, 8, 8)
+    material = MohrCoulomb(E=1000.0, nu=0.3, cohesion=0.1, friction_deg=30.0, dilatancy_deg=30.0)
+    plate = PrescribedDisplacement("plate", (TOP,), direction=t, amplitude=delta)
+    settings = NewtonSettings(atol=1e-10, max_iterations=4, max_step_cuts=4, viscous_continuation="never")
+    solver = ElastoplasticSolver(domain, tags, material, [DirichletSpec("base", None, facet_tags=(BOTTOM,))],
+                                 degree=1, gravity=False, unit_weight=0.0, probe=ProbeLoad(displacements=[plate]),
+                                 settings=settings)
+    with pytest.raises(SolveFailed, match="probe factor") as info:
+        solver.solve(1, target=1.0, load="probe")
+    aims = [s.load_factor for s in solver.steps]
+    first_ok = next(i for i, s in enumerate(solver.steps) if s.converged)
+    assert aims[:first_ok + 1] == [0.5 ** k for k in range(first_ok + 1)] and first_ok >= 1   # halved
+    reached = info.value.load_factor_reached
+    assert reached == solver.reached_probe_factor > 0
+    top = np.isclose(solver.V.tabulate_dof_coordinates()[:, 1], HEIGHT)
+    u = solver.u.x.array.reshape(-1, 2)
+    np.testing.assert_allclose(u[top], np.broadcast_to(reached * delta * np.array(t), (top.sum(), 2)),
+                               rtol=0, atol=1e-15)
+    # with the full budget the same drag goes through in one step, past yield
+    full = ElastoplasticSolver(domain, tags, material, [DirichletSpec("base", None, facet_tags=(BOTTOM,))],
+                               degree=1, gravity=False, unit_weight=0.0, probe=ProbeLoad(displacements=[plate]),
+                               settings=NewtonSettings(atol=1e-10, viscous_continuation="never"))
+    full.solve(1, target=1.0, load="probe")
+    assert full.reached_probe_factor == 1.0 and full.plastic_n.mean() > 0.5
+    assert full.reaction("plate")[0] > 0   # the plate drags the block along +x
