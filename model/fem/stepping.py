@@ -27,7 +27,6 @@ import time
 
 from mpi4py import MPI
 
-from model.fem.continuation import dilatancy_continuation, viscous_continuation
 from model.fem.newton import NewtonResult
 
 
@@ -149,7 +148,7 @@ def _continuation_requests(solver) -> tuple[bool, bool, bool]:
             non_associated)
 
 
-def _continuations(solver, ramp: _Ramp, aim: float, record: StepRecord, reached: float) -> StepRecord:
+def _continuations(solver, ramp: _Ramp, aim: float, record: StepRecord) -> StepRecord:
     """The continuations of a failing increment, in order: the requested ("always") one
     first, then the "on-failure" ones, viscous before dilatancy; each from the last
     converged state. The one-line reason of a failure names every attempt."""
@@ -215,7 +214,7 @@ def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: 
         aim = min(target, reached + increment)
         if target - aim <= 1e-12 * max(1.0, abs(target)):
             aim = target   # no round-off remainder step (0.9999999999999999)
-        record = _continuations(solver, ramp_, aim, _first_attempt(solver, ramp_, aim), reached)
+        record = _continuations(solver, ramp_, aim, _first_attempt(solver, ramp_, aim))
         solver.steps.append(record)
         if record.converged:
             step_number += 1
