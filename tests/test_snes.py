@@ -119,3 +119,16 @@ def test_snes_stops_where_the_loop_stops_with_the_same_reason():
                    nonlinear_solver=driver)
         messages.append(str(info.value))
     assert messages[0] == messages[1] and "step cuts cannot help" in messages[1]
+
+
+def test_snes_pours_in_layers_like_the_loop(run_scene_coarse):
+    """A layered pour (MUMPS with null-pivot detection, the probe factor ramping each
+    layer) through SNES: the same iterations and the same stresses as the loop."""
+    pour = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers", "construction.layers=2",
+            "outputs.fields=false", "outputs.wedge=false"]
+    loop = run_scene_coarse("at-repose", *pour)
+    snes = run_scene_coarse("at-repose", *pour, "solver.nonlinear_solver=snes")
+    assert loop.summary["converged"] and snes.summary["converged"]
+    assert [s["iterations"] for s in snes.summary["steps"]] == [s["iterations"] for s in loop.summary["steps"]]
+    scale = np.abs(loop.qp["stress"]).max()
+    assert np.abs(snes.qp["stress"] - loop.qp["stress"]).max() <= 1e-10 * scale

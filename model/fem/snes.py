@@ -57,7 +57,9 @@ class SnesNewton:
         snes.setFunction(self._residual, self.F)
         snes.setJacobian(self._jacobian, self.A)
         snes.setConvergenceTest(self._converged)
-        configure_ksp(snes.getKSP(), self.kind, self.null_pivots)
+        ksp = snes.getKSP()
+        ksp.setOperators(self.A)   # (MUMPS's null-pivot options need the operator first)
+        configure_ksp(ksp, self.kind, self.null_pivots)
         if self.project_line_search:
             snes.setLineSearchPreCheck(self._precheck)
         # (kept in the database under this solver's own prefix: MUMPS reads its options
