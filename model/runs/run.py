@@ -39,7 +39,7 @@ from model import limit_load
 from model.analysis import wedge_analysis, wedge_theory
 from model.fem import compat as fc
 from model.fem.solver import ProbeLoad, SolveFailed, quadrature_degree_for
-from model.runs import states
+from model.runs import plate, states
 from model.runs.field_series import FieldSeries
 from model.runs.general_problem import run_general
 from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise, say_to, solve_summary,
@@ -116,6 +116,12 @@ def _wedge_check(scene: Scene, data: dict, converged: bool):
         return {"skipped": str(exc)}
 
 
+def _surface_height(problem):
+    """y of the free surface above x (FE frame): H - |x| tan(theta), 0 beyond the toe."""
+    height, slope = problem.height, math.tan(math.radians(problem.mesh_spec.slope_deg))
+    return lambda x: np.clip(height - np.abs(x) * slope, 0.0, None)
+
+
 def _experiment_load(problem, scene, domain, facet_tags):
     """The probe of a pile experiment as a solver ProbeLoad plus its monitor form.
 
@@ -129,6 +135,10 @@ def _experiment_load(problem, scene, domain, facet_tags):
         tag = SEGMENT_TAG0 + seg["segment"]
         direction = seg["direction_vector"]
         lo, hi = seg["span"]
+        if seg["control"] == "plate":   # a rigid plate, displacement controlled (model.runs.plate): no load
+            return None, {"kind": "basal_segment", "control": "plate", "tag": tag, "direction": direction,
+                          "displacement": seg["displacement"], "steps": seg["steps"], "span": (lo, hi),
+                          "measure": None, "surface_height": _surface_height(problem)}
         amplitude = seg["force"] / (hi - lo)
         load = ProbeLoad(tractions=[((tag,), lambda x, n: ufl.as_vector([amplitude * direction[0],
                                                                           amplitude * direction[1]]))])
@@ -161,7 +171,12 @@ def _experiment_load(problem, scene, domain, facet_tags):
 def _experiment_phase(solver, experiment, say):
     """Ramp the probe factor 0 -> 1 in ``steps`` increments (force control), recording
     the force-displacement curve (force along d, mean displacement along d, measured from
-    the gravity state). Stops at the first increment that cannot be held."""
+    the gravity state). Stops at the first increment that cannot be held. A rigid plate
+    (``basal_segment.control = "plate"``) is displacement controlled instead (``model.runs.plate``)."""
+    if experiment.get("control") == "plate":
+        experiment.pop("measure")
+        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, max_iterations=PROBE_ITERATIONS,
+                                 surface_height=experiment.pop("surface_height"))
     if experiment["kind"] == "basal_segment":
         reaction = solver.release_support("segment")
         experiment["gravity_reaction"] = [float(r) for r in reaction]
@@ -382,7 +397,11 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     if layered:   # the solver's second load factor ramps each new layer's weight
         problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
                                                                           viscous_continuation="never"))
-    solver = pile_solver(problem, mesh, log=say, probe=probe_load,
+    settings = problem.newton
+    if typed.loading.mode == "ramp-to-collapse":   # the bracketing searches the load (limit_load)
+        settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
+                                                  linear_solver=settings.linear_solver)
+    solver = pile_solver(problem, mesh, settings=settings, log=say, probe=probe_load,
                          filler_stiffness=typed.construction.filler_stiffness if layered else None)
     sizes = solver.mesh_sizes()
     series = (FieldSeries(solver, problem.mesh_spec.half, problem.material.cohesion, problem.material.friction_deg)
@@ -409,8 +428,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             say(f"STOPPED: {exc}")
     elif typed.loading.mode == "ramp-to-collapse":
         # gravity raised until equilibrium is lost: the collapse load factor, bracketed
-        solver.settings = limit_load.limit_load_settings(rtol=solver.settings.rtol, atol=solver.settings.atol,
-                                                         linear_solver=solver.settings.linear_solver)
         wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, mesh.msh, {}, {}, {},
                                               problem.unit_weight)
         result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=typed.loading.initial_factor,
@@ -434,6 +451,7 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
 
     if experiment is not None and "measure" in experiment:   # gravity stopped: no experiment was made
         experiment.pop("measure")
+        experiment.pop("surface_height", None)
         experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
                            "failure": "not made: the gravity solve did not converge"})
     observer.finish()
