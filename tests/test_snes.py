@@ -134,7 +134,8 @@ def test_snes_pours_in_layers_like_the_loop(run_scene_coarse):
     """A layered pour (MUMPS with null-pivot detection, the probe factor ramping each
     layer) through SNES: the same iterations and the same stresses as the loop."""
     pour = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers", "construction.layers=2",
-            "outputs.fields=false", "outputs.wedge=false"]
+            "outputs.fields=false", "outputs.wedge=false",
+            *(f"solver.{k}={str(v).lower() if isinstance(v, bool) else v}" for k, v in TODAY.items())]
     loop = run_scene_coarse("at-repose", *pour)
     snes = run_scene_coarse("at-repose", *pour, "solver.nonlinear_solver=snes")
     assert loop.summary["converged"] and snes.summary["converged"]
