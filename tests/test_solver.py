@@ -260,3 +260,25 @@ def test_a_changed_material_must_keep_the_elastic_constants():
     with pytest.raises(ValueError, match="E and nu must stay"):
         solver.change_material(dataclasses.replace(problem.material, E=2000.0))
     assert solver.material is weaker
+
+
+def test_a_ramp_under_its_own_settings_leaves_the_solvers_unchanged():
+    """``solve(..., settings=s)`` runs that ramp under ``s`` (here one Newton iteration, no
+    continuation, no step cut: a plastic step cannot converge) and leaves ``solver.settings``
+    as built: the same ramp under the solver's own settings then converges."""
+    import dataclasses
+
+    from conftest import COARSE
+    from model.fem.solver import SolveFailed
+    from model.runs.pile_solver import build_pile
+
+    _, _, solver = build_pile("below-repose", COARSE)
+    own = solver.settings
+    one_iteration = dataclasses.replace(own, max_iterations=1, max_step_cuts=0, viscous_continuation="never",
+                                        dilatancy_continuation="never")
+    with pytest.raises(SolveFailed, match="no convergence in 1 iterations"):
+        solver.solve(1, settings=one_iteration)
+    assert solver.settings is own and solver.reached_load_factor == 0.0
+    assert [step.iterations for step in solver.steps] == [1]
+    assert solver.solve(1) == 1.0
+    assert solver.steps[-1].converged and solver.steps[-1].iterations > 1

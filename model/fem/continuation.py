@@ -34,12 +34,12 @@ from model.fem.update import UpdateMode
 class _Stages:
     """Runs stages (Newton attempts) and keeps their record and total iterations."""
 
-    def __init__(self, system, load, aim, log):
-        self.system, self.load, self.aim, self.log = system, load, aim, log
+    def __init__(self, system, load, aim, log, settings):
+        self.system, self.load, self.aim, self.log, self.settings = system, load, aim, log, settings
         self.records, self.total = [], 0
 
     def run(self, mode, key, value, label, **newton_args) -> NewtonResult:
-        result = self.system.newton(self.aim, load=self.load, mode=mode, **newton_args)
+        result = self.system.newton(self.aim, load=self.load, mode=mode, settings=self.settings, **newton_args)
         self.total += result.iterations
         self.records.append({key: value, "iterations": result.iterations, "converged": result.converged,
                              "residual_norms": [float(n) for n in result.residual_norms]})
@@ -64,7 +64,7 @@ def viscous_continuation(system: NonlinearSystem, load: str, aim: float, materia
     inviscid problem (``inviscid_attempt_iterations``, stall test on), which alone is
     accepted. Returns the result with the stage records."""
     s = settings
-    stages = _Stages(system, load, aim, log)
+    stages = _Stages(system, load, aim, log, settings)
 
     def stage(beta, restart, rtol, max_iterations, stall=0):
         mode = UpdateMode(material, viscous_ratio=beta)
@@ -124,7 +124,7 @@ def dilatancy_continuation(system: NonlinearSystem, load: str, aim: float, mater
     step problem for its psi to full tolerance, with the stall test; points a stage returns
     to the apex get ``apex_jacobian_stiffness`` C in the Jacobian only."""
     s = settings
-    stages = _Stages(system, load, aim, log)
+    stages = _Stages(system, load, aim, log, settings)
     start = material.friction_deg if s.dilatancy_start is None else float(s.dilatancy_start)
     start = min(max(start, material.dilatancy_deg), material.friction_deg)
     psi_done, u_done = None, None

@@ -254,34 +254,44 @@ class ElastoplasticSolver:
 
     # ---------------------------------------------------------- Newton and steps
     def newton(self, load_factor: float, load: str = "main", restart: bool = True, rtol: float | None = None,
-               max_iterations: int | None = None, stall: int = 0, mode: UpdateMode | None = None) -> NewtonResult:
+               max_iterations: int | None = None, stall: int = 0, mode: UpdateMode | None = None,
+               settings: NewtonSettings | None = None) -> NewtonResult:
         """Newton at the fixed factor ``load_factor`` of ``load`` (``newton.newton``), in
-        ``mode`` (default: the inviscid law of ``material``); nothing is committed."""
+        ``mode`` (default: the inviscid law of ``material``), under ``settings`` (default:
+        the solver's own, ``self.settings``, which this call does not change); nothing is
+        committed."""
+        s = settings or self.settings
         attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
                        line_search=backtracking_line_search, alphas=self.line_search_steps)
-        if self.settings.nonlinear_solver == "snes":
-            return self._snes().solve(load, load_factor, mode or self.mode(), self.settings, **attempt)
-        return newton(self, load, load_factor, mode or self.mode(), self.settings, **attempt)
+        if s.nonlinear_solver == "snes":
+            return self._snes(s).solve(load, load_factor, mode or self.mode(), s, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(), s, **attempt)
 
-    def _snes(self) -> SnesNewton:
-        """The SNES of the current settings (built at first use, rebuilt when the linear
-        solver or the PETSc options change)."""
-        key = (self.settings.linear_solver, tuple(sorted(self.settings.petsc_options.items())))
+    def _snes(self, settings: NewtonSettings) -> SnesNewton:
+        """The SNES of ``settings`` (built at first use, rebuilt when the linear solver or
+        the PETSc options change)."""
+        key = (settings.linear_solver, tuple(sorted(settings.petsc_options.items())))
         if self._snes_key != key:
             if self._snes_driver is not None:
                 self._snes_driver.destroy()
             self._snes_driver = SnesNewton(self, self.comm, self.problem.A, self.problem.b, key[0], self.construction,
-                                           self.settings.petsc_options, self.timings, self.counters)
+                                           settings.petsc_options, self.timings, self.counters)
             self._snes_key = key
         return self._snes_driver
 
-    def viscous_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
-        """The Duvaut-Lions continuation at a fixed factor, from the converged state."""
-        return continuation.viscous_continuation(self, load, load_factor, self.material, self.settings, self.log)
+    def viscous_continuation(self, load_factor: float, load: str = "main",
+                             settings: NewtonSettings | None = None) -> NewtonResult:
+        """The Duvaut-Lions continuation at a fixed factor, from the converged state, under
+        ``settings`` (default: ``self.settings``)."""
+        return continuation.viscous_continuation(self, load, load_factor, self.material, settings or self.settings,
+                                                 self.log)
 
-    def dilatancy_continuation(self, load_factor: float, load: str = "main") -> NewtonResult:
-        """The continuation in psi from phi down at a fixed factor, from the converged state."""
-        return continuation.dilatancy_continuation(self, load, load_factor, self.material, self.settings, self.log)
+    def dilatancy_continuation(self, load_factor: float, load: str = "main",
+                               settings: NewtonSettings | None = None) -> NewtonResult:
+        """The continuation in psi from phi down at a fixed factor, from the converged
+        state, under ``settings`` (default: ``self.settings``)."""
+        return continuation.dilatancy_continuation(self, load, load_factor, self.material, settings or self.settings,
+                                                   self.log)
 
     def commit(self) -> None:
         """Accept the current iterate as the converged state (displacement included)."""
@@ -307,10 +317,14 @@ class ElastoplasticSolver:
         self.probe_factor.value = self.reached_probe_factor
         self.start_from_converged()
 
-    def solve(self, steps: int, target: float = 1.0, progress: bool = False, load: str = "main") -> float:
+    def solve(self, steps: int, target: float = 1.0, progress: bool = False, load: str = "main",
+              settings: NewtonSettings | None = None) -> float:
         """Ramp the factor of ``load`` to ``target`` in ``steps`` increments, cutting failing
-        ones (``stepping.ramp``). Returns the reached factor; raises ``SolveFailed``."""
-        return stepping.ramp(self, steps, target, progress, load)
+        ones (``stepping.ramp``), under ``settings``: the Newton settings of this ramp
+        (default: the solver's own, ``self.settings``; a phase with its own, e.g. an
+        experiment after gravity, passes them here and the solver's stay as built).
+        Returns the reached factor; raises ``SolveFailed``."""
+        return stepping.ramp(self, steps, target, progress, load, settings=settings or self.settings)
 
     # ------------------------------------------------------------- construction
     def start_layer(self, layer_mask: np.ndarray) -> int:

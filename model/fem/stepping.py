@@ -27,7 +27,7 @@ import time
 
 from mpi4py import MPI
 
-from model.fem.newton import NewtonResult
+from model.fem.newton import NewtonResult, NewtonSettings
 
 
 class SolveFailed(RuntimeError):
@@ -56,7 +56,7 @@ def _record(aim, result: NewtonResult, load, stages=()) -> StepRecord:
                       result.reason, stages=list(stages), load=load)
 
 
-def elastic_to_first_yield(solver, target: float) -> float:
+def elastic_to_first_yield(solver, target: float, settings=None) -> float:
     """From the unloaded state with c > 0: the main load factor of first yield, reached in
     one step. Under proportional loading an elastic stress is lambda sigma_1 and
 
@@ -65,8 +65,10 @@ def elastic_to_first_yield(solver, target: float) -> float:
     is homogeneous in g, so first yield is at lambda_y = min 2 c cos(phi) / g(sigma_1) over
     the points with g(sigma_1) > 0. One linear solve at ``target`` (tangent C) gives
     sigma_1; u is scaled to min(lambda_y, target), the stress re-evaluated through the return
-    map and the step accepted on the residual test of any step. Returns the factor reached
-    (0 when the jump is not in equilibrium)."""
+    map and the step accepted on the residual test of any step (``settings``' atol and rtol;
+    default: ``solver.settings``). Returns the factor reached (0 when the jump is not in
+    equilibrium)."""
+    settings = settings or solver.settings
     t0 = time.perf_counter()
     factor = solver.problem.factor("main")
     factor.value = target
@@ -90,7 +92,7 @@ def elastic_to_first_yield(solver, target: float) -> float:
     factor.value = reach
     solver.constitutive_update()
     norm = solver.assemble_residual()
-    ok = norm <= solver.settings.atol + solver.settings.rtol * solver.external_norm()
+    ok = norm <= settings.atol + settings.rtol * solver.external_norm()
     solver.steps.append(StepRecord(reach, 1, [float(norm0), float(norm)], ok,
                                    "elastic up to the first yield" if ok else "elastic jump not in equilibrium"))
     solver.timings.total += time.perf_counter() - t0
@@ -111,17 +113,18 @@ class _Ramp:
     label: str
     homogeneous: bool     # c = 0, gravity only, main factor: increments are the same problem scaled
     layer_step: bool      # the probe factor of a layered pour (a new layer's weight)
+    settings: NewtonSettings   # the Newton settings of this ramp
 
 
 def _first_attempt(solver, ramp: _Ramp, aim: float) -> StepRecord:
     """The plain Newton attempt of an increment (none when a continuation is requested
     first), then, for the two problems step cuts cannot help, Newton continued."""
-    s = solver.settings
-    direct, dilatancy_first, non_associated = _continuation_requests(solver)
+    s = ramp.settings
+    direct, dilatancy_first, non_associated = _continuation_requests(solver, s)
     if direct or dilatancy_first:
         result = NewtonResult(False, 0, [], "continuation requested")
     else:
-        result = solver.newton(aim, load=ramp.load, stall=s.stall_iterations if non_associated else 0)
+        result = solver.newton(aim, load=ramp.load, stall=s.stall_iterations if non_associated else 0, settings=s)
     record = _record(aim, result, ramp.load)
     norms, rounds = result.residual_norms, 0
     round_start = norms[0] if norms else math.inf
@@ -133,16 +136,16 @@ def _first_attempt(solver, ramp: _Ramp, aim: float) -> StepRecord:
         why = "homogeneous problem" if ramp.homogeneous else "layer step converging linearly"
         solver.log(f"  {ramp.label} {aim:.6f}: {record.iterations} iterations, |R| {norms[-1]:.3e}; "
                    f"{why}: Newton continues")
-        more = solver.newton(aim, load=ramp.load, restart=False)
+        more = solver.newton(aim, load=ramp.load, restart=False, settings=s)
         norms = record.residual_norms + [float(n) for n in more.residual_norms[1:]]
         record = StepRecord(aim, record.iterations + more.iterations, norms, more.converged, more.reason,
                             load=ramp.load)
     return record
 
 
-def _continuation_requests(solver) -> tuple[bool, bool, bool]:
-    """(viscous continuation first, dilatancy continuation first, psi < phi)."""
-    s, m = solver.settings, solver.material
+def _continuation_requests(solver, s: NewtonSettings) -> tuple[bool, bool, bool]:
+    """(viscous continuation first, dilatancy continuation first, psi < phi) under ``s``."""
+    m = solver.material
     non_associated = not solver.elastic_only and m.dilatancy_deg < m.friction_deg
     return (s.viscous_continuation == "always", non_associated and s.dilatancy_continuation == "always",
             non_associated)
@@ -152,8 +155,8 @@ def _continuations(solver, ramp: _Ramp, aim: float, record: StepRecord) -> StepR
     """The continuations of a failing increment, in order: the requested ("always") one
     first, then the "on-failure" ones, viscous before dilatancy; each from the last
     converged state. The one-line reason of a failure names every attempt."""
-    s = solver.settings
-    direct, dilatancy_first, non_associated = _continuation_requests(solver)
+    s = ramp.settings
+    direct, dilatancy_first, non_associated = _continuation_requests(solver, s)
     order = (["dilatancy"] if dilatancy_first else []) + (["viscous"] if direct else [])
     if s.viscous_continuation == "on-failure":
         order.append("viscous")
@@ -169,11 +172,11 @@ def _continuations(solver, ramp: _Ramp, aim: float, record: StepRecord) -> StepR
             psi_start = solver.material.friction_deg if s.dilatancy_start is None else s.dilatancy_start
             solver.log(f"  {ramp.label} {aim:.6f}: failed ({record.reason}); dilatancy continuation "
                        f"from psi = {psi_start:g}")
-            result = solver.dilatancy_continuation(aim, load=ramp.load)
+            result = solver.dilatancy_continuation(aim, load=ramp.load, settings=s)
         else:
             if not direct:
                 solver.log(f"  {ramp.label} {aim:.6f}: failed ({record.reason}); viscoplastic continuation")
-            result = solver.viscous_continuation(aim, load=ramp.load)
+            result = solver.viscous_continuation(aim, load=ramp.load, settings=s)
         attempts.append(result.reason)
         reason = result.reason if result.converged else "; then ".join(attempts)
         record = StepRecord(aim, record.iterations + result.iterations, [float(n) for n in result.residual_norms],
@@ -189,10 +192,13 @@ def _progress(solver, reached, target, t_start) -> None:
               file=sys.stderr, flush=True)
 
 
-def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: str = "main") -> float:
+def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: str = "main",
+         settings: NewtonSettings | None = None) -> float:
     """Ramp the factor of ``load`` to ``target`` in ``steps`` increments (see the module
-    docstring). Returns the reached factor; raises :class:`SolveFailed` (state kept at the
+    docstring) under ``settings`` (default: ``solver.settings``; nothing on the solver is
+    changed). Returns the reached factor; raises :class:`SolveFailed` (state kept at the
     last converged factor) when an increment cannot be completed."""
+    settings = settings or solver.settings
     if load not in ("main", "probe"):
         raise ValueError(f"load must be 'main' or 'probe', got {load!r}")
     if load == "probe" and solver.probe is None:
@@ -200,13 +206,13 @@ def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: 
     held = solver.fixed_nodal_load is None and float(solver.probe_factor.value) == 0.0
     label = "load factor" if load == "main" else ("layer load factor" if solver.construction else "probe factor")
     ramp_ = _Ramp(load, label, homogeneous=solver.homogeneous and load == "main" and held,
-                  layer_step=solver.construction and load == "probe")
+                  layer_step=solver.construction and load == "probe", settings=settings)
     t_start = time.perf_counter()
     solver.mark_converged()
     reached = solver.reached_load_factor if load == "main" else solver.reached_probe_factor
-    if (load == "main" and reached == 0.0 and solver.settings.jump_to_first_yield and not solver.elastic_only
+    if (load == "main" and reached == 0.0 and settings.jump_to_first_yield and not solver.elastic_only
             and solver.material.cohesion > 0 and held and target > 0):
-        reached = elastic_to_first_yield(solver, target)
+        reached = elastic_to_first_yield(solver, target, settings)
         solver.mark_converged()
     nominal = (target - reached) / steps
     increment, cuts, step_number = nominal, 0, 0
@@ -229,7 +235,7 @@ def ramp(solver, steps: int, target: float = 1.0, progress: bool = False, load: 
         solver.log(f"step cut: {label} {aim:.6f} failed after {record.iterations} iterations ({record.reason}); "
                    f"|R| {record.residual_norms[-1]:.3e}")
         replay = ramp_.homogeneous and reached == 0.0
-        if cuts > solver.settings.max_step_cuts or replay:
+        if cuts > settings.max_step_cuts or replay:
             solver.timings.total += time.perf_counter() - t_start
             if progress and solver.comm.rank == 0:
                 print(file=sys.stderr)

@@ -35,8 +35,6 @@ this module's place once the scene builds it.)
 """
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 from mpi4py import MPI
 
@@ -46,8 +44,8 @@ from model.fem import compat as fc
 class _SolverAccess:
     """The solver operations a displacement-controlled plate needs (module docstring)."""
 
-    def __init__(self, solver):
-        self.solver = solver
+    def __init__(self, solver, settings):
+        self.solver, self.settings = solver, settings
 
     def supports(self):
         return self.solver.dirichlet_dofs
@@ -69,7 +67,7 @@ class _SolverAccess:
 
     def newton_from_current(self):
         s = self.solver
-        r = s.newton(s.reached_load_factor, load="main", restart=False)
+        r = s.newton(s.reached_load_factor, load="main", restart=False, settings=self.settings)
         return r.converged, r.iterations, r.residual_norms, r.reason
 
     def commit(self) -> None:
@@ -136,14 +134,12 @@ def column_motion(nodes: np.ndarray, du: np.ndarray, span, direction, delta: flo
     return profile
 
 
-def plate_phase(solver, experiment: dict, say, max_cuts: int, max_iterations: int,
-                surface_height=None) -> dict:
+def plate_phase(solver, experiment: dict, say, max_cuts: int, settings, surface_height=None) -> dict:
     """Move the plate from the converged gravity state (module docstring); record the
-    force-displacement curve [delta, F] and whether the whole displacement was reached."""
-    access = _SolverAccess(solver)
-    solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
-                                          dilatancy_continuation="never",
-                                          max_iterations=min(solver.settings.max_iterations, max_iterations))
+    force-displacement curve [delta, F] and whether the whole displacement was reached.
+    Every Newton attempt runs under ``settings`` (the experiment's: ``run.experiment_settings``);
+    a failing increment is halved at most ``max_cuts`` times."""
+    access = _SolverAccess(solver, settings)
     plate = plate_dofs(access)
     t = experiment["direction"]
     for comp in (0, 1):

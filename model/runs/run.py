@@ -38,6 +38,7 @@ from meshes.pile import SEGMENT_TAG0
 from model import limit_load
 from model.analysis import wedge_analysis, wedge_theory
 from model.fem import compat as fc
+from model.fem.newton import NewtonSettings
 from model.fem.solver import ProbeLoad, SolveFailed, quadrature_degree_for
 from model.runs import plate, states
 from model.runs.field_series import FieldSeries
@@ -168,31 +169,39 @@ def _experiment_load(problem, scene, domain, facet_tags):
                   "measure": lambda u: gauss * ufl.dot(u, ufl.as_vector(direction)) / mass * dx}
 
 
+def experiment_settings(settings: NewtonSettings) -> NewtonSettings:
+    """The Newton settings of an experiment after gravity, from the run's ``settings``: an
+    increment that fails is the experiment's answer (the force cannot be held, the plate
+    cannot be moved further), not a step to rescue, so no continuation, at most
+    ``PROBE_STEP_CUTS`` step cuts to locate it and at most ``PROBE_ITERATIONS`` Newton
+    iterations per attempt; everything else as ``settings``."""
+    return dataclasses.replace(settings, viscous_continuation="never", dilatancy_continuation="never",
+                               max_step_cuts=min(settings.max_step_cuts, PROBE_STEP_CUTS),
+                               max_iterations=min(settings.max_iterations, PROBE_ITERATIONS))
+
+
 def _experiment_phase(solver, experiment, say):
     """Ramp the probe factor 0 -> 1 in ``steps`` increments (force control), recording
     the force-displacement curve (force along d, mean displacement along d, measured from
     the gravity state). Stops at the first increment that cannot be held. A rigid plate
-    (``basal_segment.control = "plate"``) is displacement controlled instead (``model.runs.plate``)."""
+    (``basal_segment.control = "plate"``) is displacement controlled instead (``model.runs.plate``).
+    Both run under :func:`experiment_settings` of the solver's settings, passed to each
+    solve (the solver's own settings are not changed)."""
+    settings = experiment_settings(solver.settings)
     if experiment.get("control") == "plate":
         experiment.pop("measure")
-        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, max_iterations=PROBE_ITERATIONS,
+        return plate.plate_phase(solver, experiment, say, max_cuts=PROBE_STEP_CUTS, settings=settings,
                                  surface_height=experiment.pop("surface_height"))
     if experiment["kind"] == "basal_segment":
         reaction = solver.release_support("segment")
         experiment["gravity_reaction"] = [float(r) for r in reaction]
-    # a probe increment that fails is the experiment's answer (the force cannot be held),
-    # not a step to rescue: no viscoplastic continuation, a few step cuts to locate it
-    solver.settings = dataclasses.replace(solver.settings, viscous_continuation="never",
-                                          dilatancy_continuation="never",
-                                          max_step_cuts=min(solver.settings.max_step_cuts, PROBE_STEP_CUTS),
-                                          max_iterations=min(solver.settings.max_iterations, PROBE_ITERATIONS))
     monitor = fc.compile_form(experiment.pop("measure")(solver.u))
     u0 = fc.assemble_scalar(monitor, solver.comm)
     curve, held, failure = [[0.0, 0.0]], True, None
     steps = experiment["steps"]
     for k in range(1, steps + 1):
         try:
-            solver.solve(1, target=k / steps, load="probe")
+            solver.solve(1, target=k / steps, load="probe", settings=settings)
         except SolveFailed as exc:
             held, failure = False, exc
             say(f"experiment: the force cannot be held beyond {exc.load_factor_reached * experiment['force']:.4g} "
