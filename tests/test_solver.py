@@ -63,16 +63,10 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
     from dolfinx.fem.petsc import set_bc
 
     from conftest import COARSE
-    from meshes.pile import pile_msh_path
     from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
-    from model.fem.solver import ElastoplasticSolver
+    from model.runs.pile_solver import build_pile
 
-    problem = problem_from_scene(load_scene(scene, COARSE))
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
-                                 degree=problem.degree, settings=problem.newton)
+    _, _, solver = build_pile(scene, COARSE)
     attempt = solver.newton(1.0)  # one plastic step from the unstressed state, not committed
     assert attempt.converged and attempt.reason == "converged"
     u0 = solver.u.x.array.copy()
@@ -245,15 +239,9 @@ def test_a_changed_material_must_keep_the_elastic_constants():
     import dataclasses
 
     from conftest import COARSE
-    from meshes.pile import pile_msh_path
-    from model.fem import ElastoplasticSolver
-    from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
+    from model.runs.pile_solver import build_pile
 
-    problem = problem_from_scene(load_scene("below-repose", COARSE))
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports), degree=problem.degree)
+    problem, _, solver = build_pile("below-repose", COARSE)
     weaker = dataclasses.replace(problem.material, cohesion=0.5)
     solver.change_material(weaker)
     assert solver.material is weaker and solver.mode().material is weaker
