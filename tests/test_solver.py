@@ -63,16 +63,10 @@ def test_jacobian_is_the_derivative_of_the_residual(scene):
     from dolfinx.fem.petsc import set_bc
 
     from conftest import COARSE
-    from meshes.pile import pile_msh_path
     from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
-    from model.fem.solver import ElastoplasticSolver
+    from model.runs.pile_solver import build_pile
 
-    problem = problem_from_scene(load_scene(scene, COARSE))
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
-                                 degree=problem.degree, settings=problem.newton)
+    _, _, solver = build_pile(scene, COARSE)
     attempt = solver.newton(1.0)  # one plastic step from the unstressed state, not committed
     assert attempt.converged and attempt.reason == "converged"
     u0 = solver.u.x.array.copy()
@@ -245,18 +239,34 @@ def test_a_changed_material_must_keep_the_elastic_constants():
     import dataclasses
 
     from conftest import COARSE
-    from meshes.pile import pile_msh_path
-    from model.fem import ElastoplasticSolver
-    from model.fem import compat as fc
-    from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
+    from model.runs.pile_solver import build_pile
 
-    problem = problem_from_scene(load_scene("below-repose", COARSE))
-    domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
-    solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports), degree=problem.degree)
+    problem, _, solver = build_pile("below-repose", COARSE)
     weaker = dataclasses.replace(problem.material, cohesion=0.5)
     solver.change_material(weaker)
     assert solver.material is weaker and solver.mode().material is weaker
     with pytest.raises(ValueError, match="E and nu must stay"):
         solver.change_material(dataclasses.replace(problem.material, E=2000.0))
     assert solver.material is weaker
+
+
+def test_a_ramp_under_its_own_settings_leaves_the_solvers_unchanged():
+    """``solve(..., settings=s)`` runs that ramp under ``s`` (here one Newton iteration, no
+    continuation, no step cut: a plastic step cannot converge) and leaves ``solver.settings``
+    as built: the same ramp under the solver's own settings then converges."""
+    import dataclasses
+
+    from conftest import COARSE
+    from model.fem.solver import SolveFailed
+    from model.runs.pile_solver import build_pile
+
+    _, _, solver = build_pile("below-repose", COARSE)
+    own = solver.settings
+    one_iteration = dataclasses.replace(own, max_iterations=1, max_step_cuts=0, viscous_continuation="never",
+                                        dilatancy_continuation="never")
+    with pytest.raises(SolveFailed, match="no convergence in 1 iterations"):
+        solver.solve(1, settings=one_iteration)
+    assert solver.settings is own and solver.reached_load_factor == 0.0
+    assert [step.iterations for step in solver.steps] == [1]
+    assert solver.solve(1) == 1.0
+    assert solver.steps[-1].converged and solver.steps[-1].iterations > 1
