@@ -54,7 +54,7 @@ FIELDS_OFF = "outputs.fields=false"
 
 
 def _scene_linear_solver() -> str:
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     return load_scene("at-repose")["solver"]["linear_solver"]
 
 
@@ -217,7 +217,7 @@ def errors_against(folder, ref: dict, slope_deg) -> dict:
 # ----------------------------------------------------------------- the study
 def scene_study(scene: str, log=None, quick_mode: bool | None = None) -> dict:
     from model.runs.cache import cached_run
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     slope = load_scene(scene)["geometry"]["slope_deg"]
     specs = study_runs(quick_mode, scene)
     rows = []

@@ -194,7 +194,7 @@ class Problem:
 
         from model.runs.pile_problem import problem_from_scene
         from model.runs.pile_solver import mesh_pile
-        from model.scenes.schema import load_scene
+        from model.scenes.load import load_scene
 
         self.comm = comm or MPI.COMM_WORLD
         self.scene_name = scene_name

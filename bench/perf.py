@@ -117,7 +117,7 @@ def throughput(runs: dict, n_random: int, repeats=3) -> dict:
     """(a): return-map throughput on the recorded trial states of each default scene's
     plastic solve and on random states, with its share of the solve."""
     from model.runs.pile_problem import material_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     out = {"recorded": {}, "random": [], "share": {}}
     for scene, run in runs.items():
         material = material_from_scene(load_scene(scene, run["overrides"]))
@@ -210,7 +210,7 @@ def scale_for_cells(scene: str, target: float) -> float:
     calibrated with the real count of the scene's own mesh."""
     from meshes.pile import PileMeshSpec  # noqa: F401
     from model.runs.pile_problem import mesh_spec_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     def estimate(scale):
         return mesh_spec_from_scene(load_scene(scene, mesh_overrides(scale))).estimated_cells()
@@ -233,7 +233,7 @@ def scaling(targets, scenes=DEFAULT_SCENES, elastic_repeats=3, plastic_repeats=1
     for scene in scenes:
         base = Problem(scene)
         from model.runs.pile_problem import mesh_spec_from_scene
-        from model.scenes.schema import load_scene
+        from model.scenes.load import load_scene
         calibration = base.cells / mesh_spec_from_scene(load_scene(scene)).estimated_cells()
         levels = []
         for target in targets:

@@ -173,7 +173,7 @@ def _start_quality(solver, start: np.ndarray, result) -> dict:
 def _level(scene, extra, cells, configs) -> dict:
     base = Problem(scene)
     from model.runs.pile_problem import mesh_spec_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     calibration = base.cells / mesh_spec_from_scene(load_scene(scene)).estimated_cells()
     scale = scale_for_cells(scene, cells / calibration)
     pr = Problem(scene, [*mesh_overrides(scale), *extra])

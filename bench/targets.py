@@ -210,7 +210,7 @@ def targets(target_cells=None, replica=True, cases=None) -> dict:
             out["cases"] = {k: v for k, v in old["cases"].items() if k not in wanted}
             out["step_cut_replica"] = old.get("step_cut_replica")
     from model.runs.pile_problem import mesh_spec_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     calibration = None
     for label, scene, extra, stop in all_cases:
         if wanted is not None and label not in wanted:

@@ -90,7 +90,8 @@ def main(argv=None) -> int:
             return _fail(str(exc))
         write_stress_csv(run_strain_path(material, strains), sys.stdout)
         return 0
-    from model.scenes.schema import SceneError, available_scenes, key_reference_text, load_scene
+    from model.scenes.load import available_scenes, load_scene
+    from model.scenes.schema import SceneError, key_reference_text
     if args.command == "scenes":
         print("\n".join(available_scenes()))
         return 0

@@ -26,7 +26,7 @@ class Run:
 def run_scene_coarse(tmp_path_factory):
     """run_scene_coarse(scene, *overrides) -> Run, cached per argument list."""
     from model.runs.run import run_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     cache = {}
 

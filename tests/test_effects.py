@@ -19,7 +19,8 @@ import sys
 import numpy as np
 import pytest
 
-from model.scenes.schema import SceneError, load_scene
+from model.scenes.load import load_scene
+from model.scenes.schema import SceneError
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
@@ -375,7 +376,7 @@ def test_weightless_general_scene_has_no_gravity_integral(tmp_path):
     """effects without gravity: the body-force integral is not even compiled."""
     from model import limit_load
     from model.runs.run import run_scene
-    from model.scenes.schema import validate
+    from model.scenes.checks import validate
     scene = limit_load.benchmark_scene("footing", 0)
     data = {k: v for k, v in scene.items() if k != "source"}
     data["loading"] = {"steps": 2, "target": 5.0}

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from model.analysis import critical_force
-from model.scenes.schema import SceneError, load_scene
+from model.scenes.load import load_scene
+from model.scenes.schema import SceneError
 
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
 

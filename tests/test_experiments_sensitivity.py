@@ -19,7 +19,7 @@ TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05", "outpu
 
 def _run(tmp_path, name, *overrides):
     from model.runs.run import run_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     out = tmp_path / name
     run_scene(load_scene("below-repose", TINY + list(overrides)), out, state_dir=tmp_path / "states")
     return out

@@ -14,7 +14,7 @@ from conftest import COARSE
 def _solver(scene_name, *overrides, **settings):
     from model.runs.pile_problem import problem_from_scene
     from model.runs.pile_solver import mesh_pile, pile_solver
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     problem = problem_from_scene(load_scene(scene_name, COARSE + list(overrides)))
     newton = dataclasses.replace(problem.newton, **settings)

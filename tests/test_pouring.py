@@ -181,7 +181,7 @@ LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mod
 
 def _run(overrides, tmp_path, tag, scene_name="below-repose"):
     from model.runs.run import run_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     return run_scene(load_scene(scene_name, TINY + list(overrides)), tmp_path / tag)
 

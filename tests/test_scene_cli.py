@@ -16,7 +16,9 @@ import uuid
 import pytest
 
 from model import cli
-from model.scenes.schema import DEFAULTS, SCHEMA, SceneError, available_scenes, load_scene, parse_override, validate
+from model.scenes.checks import validate
+from model.scenes.load import available_scenes, load_scene, parse_override
+from model.scenes.schema import DEFAULTS, SCHEMA, SceneError
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 

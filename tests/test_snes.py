@@ -31,7 +31,7 @@ def _solve(scene, *overrides, **settings):
     from model.fem import ElastoplasticSolver
     from model.fem import compat as fc
     from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     problem = problem_from_scene(load_scene(scene, COARSE + list(overrides)))
     key = (scene, overrides)
@@ -94,7 +94,8 @@ def test_bad_petsc_options_are_refused(options, match):
 
 
 def test_scene_petsc_options_need_snes():
-    from model.scenes.schema import SceneError, load_scene
+    from model.scenes.load import load_scene
+    from model.scenes.schema import SceneError
     with pytest.raises(SceneError, match="nonlinear_solver = 'snes'"):
         load_scene("at-repose", ['solver.petsc_options={snes_linesearch_type="bt"}'])
     with pytest.raises(SceneError, match="petsc_options"):

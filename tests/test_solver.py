@@ -209,7 +209,7 @@ def test_failed_solve_keeps_last_converged_state(tmp_path):
 
 def test_rerun_replaces_the_output_folder_whole(tmp_path):
     from model.runs.run import run_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     from conftest import COARSE
 

@@ -152,7 +152,7 @@ def _solve(scene, overrides, **settings):
     from meshes.pile import pile_msh_path
     from model.fem.solver import ElastoplasticSolver
     from model.runs.pile_problem import problem_from_scene
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
 
     problem = problem_from_scene(load_scene(scene, COARSE + list(overrides)))
     domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
@@ -202,7 +202,8 @@ def test_scene_names_of_linear_solvers_and_line_searches_are_the_models():
 
 
 def test_ldlt_is_refused_for_a_non_symmetric_tangent():
-    from model.scenes.schema import SceneError, load_scene
+    from model.scenes.load import load_scene
+    from model.scenes.schema import SceneError
     with pytest.raises(SceneError, match="mumps-ldlt"):
         load_scene("below-repose", ["solver.linear_solver=mumps-ldlt", "material.dilatancy_deg=10"])
     load_scene("below-repose", ["solver.linear_solver=mumps-ldlt"])   # psi = phi: accepted

@@ -4,12 +4,13 @@ import dataclasses
 
 import pytest
 
-from model.scenes import schema, typed
-from model.scenes.schema import SceneError, load_scene
+from model.scenes import load, schema, typed
+from model.scenes.load import load_scene
+from model.scenes.schema import SceneError
 from model.scenes.typed import load_typed_scene, typed_scene
 
 
-@pytest.mark.parametrize("name", schema.available_scenes())
+@pytest.mark.parametrize("name", load.available_scenes())
 def test_every_scene_file_types_with_the_validated_values(name):
     plain = load_scene(name)
     scene = typed_scene(plain)
@@ -67,7 +68,7 @@ def test_the_field_metadata_is_the_key_reference():
             assert f.metadata["meaning"] == row["meaning"] and f.metadata["allowed"] == row["allowed"]
 
 
-@pytest.mark.parametrize("name", [n for n in schema.available_scenes() if "domain" not in load_scene(n)])
+@pytest.mark.parametrize("name", [n for n in load.available_scenes() if "domain" not in load_scene(n)])
 def test_every_pile_scene_builds_its_problem_from_the_typed_sections(name):
     """A key the scene leaves out reads its documented default (solver.nonlinear_solver:
     newton), so the pieces built from the sections are those of the plain scene."""

@@ -117,7 +117,7 @@ def benchmark_scene(kind: str, level: int = 0, friction_deg: float = 30.0, rtol:
     ``H / c`` (cut) or ``q / c`` (footing, q = c) is the benchmark's factor."""
     from meshes import benchmarks as bm
 
-    from model.scenes.schema import validate
+    from model.scenes.checks import validate
     if kind == "cut":
         c = 0.15 if cohesion is None else cohesion
         path = bm.benchmark_msh_path(bm.vertical_cut_level(level))

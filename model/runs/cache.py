@@ -22,7 +22,7 @@ import pathlib
 
 from model.core.paths import run_cache_dir
 from model.core.provenance import code_version
-from model.scenes.schema import load_scene
+from model.scenes.load import load_scene
 
 __all__ = ["cached_run", "cached_scene_run", "scene_key", "run_cache_dir", "code_version"]
 

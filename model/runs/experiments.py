@@ -41,7 +41,7 @@ import pathlib
 import numpy as np
 
 from model.runs.cache import cached_run, cached_scene_run
-from model.scenes.schema import validate
+from model.scenes.checks import validate
 
 #: depth of the bottom layer whose plastic fraction locates the wedge at the base (units of H)
 BOTTOM_LAYER = 0.05
@@ -88,7 +88,7 @@ def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log
     ratio, and the run folder; the transition (first segment from the axis outward that
     cannot be held); the plastic fraction of the bottom layer per segment; and the
     surface wedge's opening angle from the gravity-only run, extrapolated to the base."""
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     base = load_scene(scene, list(overrides))
     n = base["base"]["segments"]
     segments = list(range(n // 2, n)) if segments is None else list(segments)
@@ -134,7 +134,7 @@ def plate_sweep(scene: str = "basal-plate", overrides=(), segments=None, log=Non
     bottom layer above it, the run folder and time. FE frame; forces in rho g H^2 per unit
     thickness, displacements in H."""
     from model.analysis.critical_force import plate_peak
-    from model.scenes.schema import load_scene
+    from model.scenes.load import load_scene
     base = load_scene(scene, list(overrides))
     n = base["base"]["segments"]
     segments = list(range(n // 2, n)) if segments is None else list(segments)

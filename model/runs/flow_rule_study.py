@@ -54,7 +54,7 @@ from model.core.io import atomic_path
 from model.core.paths import run_cache_dir
 from model.core.provenance import code_version
 from model.runs.cache import cached_run
-from model.scenes.schema import load_scene
+from model.scenes.load import load_scene
 
 #: the axis region of ``pointwise_difference``: S / S0 below this, depth window (z / H)
 AXIS_S_FRACTION = 1.0 / 3.0

@@ -23,7 +23,7 @@ from meshes.pile import PileMeshSpec, pile_msh_path
 from model.fem import compat as fc
 from model.fem.solver import ElastoplasticSolver
 from model.runs.pile_problem import PileProblem, problem_from_scene
-from model.scenes.schema import load_scene
+from model.scenes.load import load_scene
 
 
 @dataclasses.dataclass(frozen=True)

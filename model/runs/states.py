@@ -34,7 +34,8 @@ import numpy as np
 from model.core.io import atomic_path
 from model.core.paths import state_dir as default_state_dir
 from model.core.provenance import code_version
-from model.scenes.schema import SceneError, load_scene
+from model.scenes.load import load_scene
+from model.scenes.schema import SceneError
 
 GRAVITY_EFFECTS = ("gravity", "plasticity", "construction")
 

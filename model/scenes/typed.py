@@ -8,7 +8,7 @@ e.g. ``mesh.apex_size``) and its meaning and allowed values in the field's metad
 the key reference (``sandpile keys``, README), ``--help`` and these types cannot drift
 apart. Lists become tuples and tables read-only mappings (the objects are immutable).
 
-``typed_scene(scene)`` turns the validated dict of :func:`model.scenes.schema.load_scene`
+``typed_scene(scene)`` turns the validated dict of :func:`model.scenes.load.load_scene`
 into a :class:`Scene`; ``load_typed_scene(name, overrides)`` does both. Each room takes
 only its section: ``scene.material`` (a :class:`Material`) builds the material,
 ``scene.solver`` the Newton settings, ``scene.loading.mode`` says how to load, and so
@@ -24,7 +24,8 @@ import copy
 import dataclasses
 import types
 
-from model.scenes.schema import DEFAULTS, MEANINGS, SCHEMA, SECTION_DEFAULTS, SceneError, load_scene
+from model.scenes.load import load_scene
+from model.scenes.schema import DEFAULTS, MEANINGS, SCHEMA, SECTION_DEFAULTS, SceneError
 
 #: class name of each section's dataclass
 CLASS_NAMES = {"geometry": "Geometry", "mesh": "Mesh", "material": "Material", "loading": "Loading",
@@ -118,7 +119,7 @@ def section(scene: dict, name: str):
     try:
         return SECTION_CLASSES[name](**values)
     except TypeError as exc:   # a key the schema does not know: the dict was not validated
-        raise SceneError(f"[{name}]: {exc} (validate the scene with model.scenes.schema first)") from None
+        raise SceneError(f"[{name}]: {exc} (validate the scene with model.scenes.checks first)") from None
 
 
 def typed_scene(scene) -> Scene:
@@ -127,7 +128,7 @@ def typed_scene(scene) -> Scene:
         return scene
     missing = [s for s in REQUIRED_SECTIONS if s not in scene]
     if missing:
-        raise SceneError(f"[{missing[0]}] missing: validate the scene with model.scenes.schema first")
+        raise SceneError(f"[{missing[0]}] missing: validate the scene with model.scenes.checks first")
     tables = {k: types.MappingProxyType(copy.deepcopy(scene[k])) for k in ("boundaries", "loads") if k in scene}
     return Scene(name=scene["name"], effects=tuple(scene["effects"]),
                  **{name: section(scene, name) for name in SCHEMA},
