@@ -33,7 +33,7 @@ from .perf import scale_for_cells
 from .targets import strategy_targets
 
 #: configurations: NewtonSettings fields changed from today's (line search on ||R||, MUMPS LU, each
-#: step from the converged state); the last one is the new default of the pile scenes
+#: step from the converged state); DEFAULT is the pile scenes' one
 TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
 CONFIGS = {
     "today": {},
@@ -41,25 +41,31 @@ CONFIGS = {
     "scaled start + merit line search": {"homogeneous_scaling": True, "line_search": "merit"},
     "scaled start + merit + LDLT": {"homogeneous_scaling": True, "line_search": "merit",
                                     "linear_solver": "mumps-ldlt"},
-    "new default": {"homogeneous_scaling": True, "line_search": "merit", "linear_solver": "mumps-reuse"},
-    "new default + sequencing": {"homogeneous_scaling": True, "line_search": "merit",
-                                 "linear_solver": "mumps-reuse", "sequencing": True},
+    "scaled start + merit + reuse": {"homogeneous_scaling": True, "line_search": "merit",
+                                     "linear_solver": "mumps-reuse"},
+    "scaled start + merit + reuse + sequencing": {"homogeneous_scaling": True, "line_search": "merit",
+                                                  "linear_solver": "mumps-reuse", "sequencing": True},
 }
-DEFAULT = "new default"
+DEFAULT = "scaled start"   # the pile scenes' settings (model/scenes/*.toml)
 #: what each configuration adds to: it is kept when it is faster than this one (and gives today's answer)
 BASE = {"scaled start": "today", "scaled start + merit line search": "scaled start",
         "scaled start + merit + LDLT": "scaled start + merit line search",
-        "new default": "scaled start + merit line search", "new default + sequencing": "new default"}
+        "scaled start + merit + reuse": "scaled start + merit line search",
+        "scaled start + merit + reuse + sequencing": "scaled start + merit + reuse"}
 #: a kept strategy's final displacement differs from today's by at most this (relative, l2)
 SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1
 #: cases: label -> (scene, overrides, configurations measured, mesh levels: full, QUICK)
 CASES = {
     "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
-    "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT], ([20000], [1200])),
-    "below repose, c = 0": ("below-repose", [], ["today", "scaled start + merit line search", DEFAULT],
+    "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT, "scaled start + merit + reuse"],
                             ([20000], [1200])),
-    "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT], ([5000], [1200])),
+    "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit line search",
+                                                 "scaled start + merit + reuse"],
+                            ([20000], [1200])),
+    "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT,
+                                                                            "scaled start + merit + reuse"],
+                              ([5000], [1200])),
 }
 #: the largest level on which every configuration runs (above it only today's and the default): full, QUICK
 ALL_CONFIGS_UP_TO = (20000, 2500)
@@ -239,7 +245,7 @@ def study(cases=None) -> dict:
         case = {"scene": scene, "overrides": extra, "levels": []}
         for cells in levels[1] if q else levels[0]:
             names = configs if cells <= ALL_CONFIGS_UP_TO[q] else \
-                [n for n in configs if n in ("today", DEFAULT)]
+                [n for n in configs if n in ("today", DEFAULT, "scaled start + merit + reuse")]
             case["levels"].append(_level(scene, extra, cells, names))
         for name in configs:
             finest = [(lv["cells"], lv["configs"][name]["finest_iterations"]) for lv in case["levels"]

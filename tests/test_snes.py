@@ -100,8 +100,8 @@ def test_scene_petsc_options_need_snes():
     with pytest.raises(SceneError, match="petsc_options"):
         load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                  "solver.petsc_options={foo=1}"])
-    with pytest.raises(SceneError, match="mumps-reuse"):   # (the scene's default linear solver is the loop's)
-        load_scene("at-repose", ["solver.nonlinear_solver=snes"])
+    with pytest.raises(SceneError, match="mumps-reuse"):   # (the loop's own linear solver)
+        load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps-reuse"])
     scene = load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                      'solver.petsc_options={"-snes_linesearch_type"="bt"}'])
     from model.runs.pile_problem import problem_from_scene
