@@ -25,7 +25,7 @@ EXPERIMENTS = {
     "full": {"piles": 4, "depths": (0.02, 0.06, 0.15), "levels": (0, 1, 2),
              "plate": {"slopes": (20.0, 30.0), "divisions": (10, 20),
                        "segments": {10: (5, 7, 9), 20: (15, 17, 19)},
-                       "refined": {10: (9,)}, "displacement": 0.004, "steps": 16},
+                       "refined": {10: (7, 9)}, "displacement": 0.004, "steps": 16},
              "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06), "force_max": 0.02, "steps": 8}},
     "quick": {"piles": 2, "depths": (0.02, 0.1), "levels": (0,),
               "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": {10: (5, 7, 9)},
