@@ -86,7 +86,11 @@ def elastic_runs(nu=None) -> dict:
             "poured": run("below-repose", *POUR_MESH, *elastic_pour, *extra)}
 
 
-def elements_across_layer(folder, layers: int, depth=0.03) -> float:
+#: the depth below the apex (z / H) at which the thinnest layers are counted in elements
+LAYER_SAMPLE_DEPTH = 0.03
+
+
+def elements_across_layer(folder, layers: int, depth=LAYER_SAMPLE_DEPTH) -> float:
     """Layer thickness normal to the flank, (H / N) cos(theta), over the median size
     sqrt(2 area) of the cells whose centroid lies in the depth band [0.5, 1.5] x depth
     below the apex (z / H): how many elements a layer is thick in the near-apex window."""
