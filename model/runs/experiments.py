@@ -124,38 +124,111 @@ def segment_sweep(scene: str = "basal-segment", overrides=(), segments=None, log
             "half_width": half_width, "gravity_run": str(gravity)}
 
 
+def bottom_layer(gravity_folder) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The bottom layer of cells of a run's final state: (x0, x1, plastic area fraction)
+    of every cell with an edge on the base, sorted by x0 (FE frame, units of H), read from
+    the run's ``fields.xdmf`` (``plastic_extent.base_cells``)."""
+    from model.analysis.plastic_extent import base_cells
+    from model.runs.field_series import read_last_snapshot
+    points, cells, fields = read_last_snapshot(pathlib.Path(gravity_folder) / "fields.xdmf")
+    index, x0, x1 = base_cells(points, cells)
+    return x0, x1, fields["plastic_area_fraction"][index]
+
+
 def plate_sweep(scene: str = "basal-plate", overrides=(), segments=None, log=None) -> dict:
     """The rigid-plate experiment (``basal_segment.control = "plate"``, ``model.runs.plate``)
     on each listed segment (default: the outer half of the base, from the axis to the toe).
 
     Per segment: x-range, whether it holds the toe corner (the last segment), F_c and how
-    the force-displacement path ends (``critical_force.plate_peak``), the displacement
-    reached, the column motion above the plate, the plastic fraction of the gravity state's
-    bottom layer above it, the run folder and time. FE frame; forces in rho g H^2 per unit
+    the force-displacement path ends (``critical_force.plate_peak``), F_c as a share of the
+    weight of the column above the plate (``plastic_extent.column_weight``), the
+    displacement reached, the column motion above the plate, the gravity state's bottom
+    layer of cells under it (``plastic_extent.segment_bottom``: plastic fraction, all or
+    none plastic), the run folder and time. FE frame; forces in rho g H^2 per unit
     thickness, displacements in H."""
     from model.analysis.critical_force import plate_peak
+    from model.analysis.plastic_extent import column_weight, segment_bottom
     from model.scenes.load import load_scene
     base = load_scene(scene, list(overrides))
     n = base["base"]["segments"]
+    slope = base["geometry"]["slope_deg"]
     segments = list(range(n // 2, n)) if segments is None else list(segments)
     gravity = cached_scene_run(gravity_only(base), log=log)
     g = _summary(gravity)
-    half_width = g["parameters"]["geometry"]["height"] / math.tan(math.radians(base["geometry"]["slope_deg"]))
-    bottom = basal_plastic_extent(pathlib.Path(gravity) / "stress_qp.npz", n, half_width)
+    height = g["parameters"]["geometry"]["height"]
+    half_width = height / math.tan(math.radians(slope))
+    x0, x1, fraction = bottom_layer(gravity)
     rows = []
     for i in segments:
         folder = cached_run(scene, list(overrides) + [f"basal_segment.segment={i}"], log=log)
         s = _summary(folder)
         e = s["experiment"]
-        rows.append({"segment": i, "span": e["span"], "toe": i == n - 1, "direction": e["direction"],
-                     **plate_peak(e["curve_displacement_force"], e["completed"]),
+        lo, hi = e["span"]
+        bottom = segment_bottom(x0, x1, fraction, lo, hi)
+        peak = plate_peak(e["curve_displacement_force"], e["completed"])
+        weight = column_weight(lo, hi, slope, height)
+        rows.append({"segment": i, "span": e["span"], "toe": i == n - 1, "direction": e["direction"], **peak,
+                     "column_weight": weight, "force_share_column": peak["force_critical"] / weight,
                      "completed": e["completed"], "displacement_reached": e["displacement_reached"],
+                     "displacement": e["displacement"], "moved": len(e["curve_displacement_force"]) > 1,
                      "curve": e["curve_displacement_force"], "column_motion": e.get("column_motion"),
-                     "bottom_plastic_fraction": bottom[i], "seconds": s["timing_s"]["run_total"],
-                     "failure": e["failure"], "folder": str(folder)})
+                     "bottom_plastic_fraction": bottom["plastic_fraction"],
+                     "bottom_all_plastic": bottom["all_plastic"], "bottom_none_plastic": bottom["none_plastic"],
+                     "seconds": s["timing_s"]["run_total"], "failure": e["failure"], "folder": str(folder)})
     return {"scene": scene, "overrides": list(overrides), "segments": n, "rows": rows,
-            "width": 2 * half_width / n, "half_width": half_width, "bottom_layer": BOTTOM_LAYER,
+            "width": 2 * half_width / n, "half_width": half_width,
             "wedge_opening_angle_deg": g["wedge"].get("opening_angle_deg"), "gravity_run": str(gravity)}
+
+
+#: a chosen plate is pushed by this many times the displacement scale W / E of its column
+PLATE_LOADS = 10.0
+
+
+def plate_displacement(span, slope_deg: float, young: float, loads: float = PLATE_LOADS, height: float = 1.0) -> float:
+    """The prescribed displacement of a plate under the base interval ``span``:
+    loads * W / E, with W the weight of the column above it (``plastic_extent.column_weight``,
+    rho g H^2) and E Young's modulus (rho g H); result in H. An elastic body pushed over a
+    width w by delta reacts with a force of order E delta (plane strain, per unit
+    thickness), so forces of the order of the load the plate already carries need
+    delta ~ W / E: the same multiple of that scale for every plate, whether under the
+    tall middle of the pile or next to the toe."""
+    from model.analysis.plastic_extent import column_weight
+    if not young > 0 or not loads > 0:
+        raise ValueError("young and loads must be positive")
+    return loads * column_weight(span[0], span[1], slope_deg, height) / young
+
+
+def choose_plates(scene: str, overrides, divisions, plates: int = 1, log=None) -> dict:
+    """Plates under a plastic bottom layer, chosen from the gravity state (issue 17, C5).
+
+    For each n of ``divisions`` (increasing), the gravity state of the pile whose base is
+    divided into n segments (its mesh conforms to them) is solved or read from the cache,
+    and its right half's segments are classified by the bottom layer of cells above them
+    (``plastic_extent.classify_segments``: toe, plastic, elastic, mixed). The first n with
+    a plastic segment that is not the toe segment is chosen: its ``plates`` innermost
+    plastic segments (farthest from the toe corner), and as matching controls the same
+    number of elastic segments of the same n nearest to them on the axis side. Returns
+    the choice (``divisions`` None when no n has one) and, per n tried, the plastic
+    intervals of the right half and the classification."""
+    from model.analysis.plastic_extent import classify_segments, plastic_intervals
+    from model.scenes.load import load_scene
+    tried = []
+    for n in divisions:
+        base = load_scene(scene, list(overrides) + [f"base.segments={n}", f"basal_segment.segment={n - 1}"])
+        gravity = cached_scene_run(gravity_only(base), log=log)
+        height = base["geometry"]["height"]
+        half_width = height / math.tan(math.radians(base["geometry"]["slope_deg"]))
+        x0, x1, fraction = bottom_layer(gravity)
+        rows = classify_segments(x0, x1, fraction, half_width, n)
+        right = [(a, b) for a, b in plastic_intervals(x0, x1, fraction) if b > 0.0]
+        tried.append({"divisions": n, "half_width": half_width, "plastic_intervals": right, "segments": rows,
+                      "gravity_run": str(gravity)})
+        plastic = [r["segment"] for r in rows if r["kind"] == "plastic"][:plates]
+        if plastic:
+            elastic = sorted((r["segment"] for r in rows if r["kind"] == "elastic" and r["segment"] < plastic[0]),
+                             reverse=True)[:plates]
+            return {"divisions": n, "plastic": plastic, "elastic": sorted(elastic), "tried": tried}
+    return {"divisions": None, "plastic": [], "elastic": [], "tried": tried}
 
 
 def _probe_cuts() -> int:
@@ -164,13 +237,13 @@ def _probe_cuts() -> int:
 
 
 def gravity_only(scene: dict) -> dict:
-    """The same pile with its experiment switched off (full pile, stresses and wedge
-    checks written): the gravity state the experiment starts from, for comparison."""
+    """The same pile with its experiment switched off (full pile; fields, stresses and
+    wedge checks written): the gravity state the experiment starts from, for comparison."""
     data = {k: copy.deepcopy(v) for k, v in scene.items()
             if k not in ("source", "probe", "basal_segment", "start_from")}
     data["effects"] = [e for e in scene["effects"] if e in ("gravity", "plasticity", "construction")]
     data["name"] = f"{scene['name']}-gravity"
-    data["outputs"] = {**data["outputs"], "stress_qp": True, "wedge": True}
+    data["outputs"] = {**data["outputs"], "fields": True, "stress_qp": True, "wedge": True}
     resolved = validate(data)
     resolved["source"] = scene.get("source")
     return resolved

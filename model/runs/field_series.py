@@ -188,3 +188,28 @@ def write_xdmf(path: pathlib.Path, geometry, snapshots: list[dict]) -> None:
             '<Grid Name="pile" GridType="Collection" CollectionType="Temporal">\n'
             + "\n".join(grids) + "\n</Grid>\n</Domain>\n</Xdmf>\n")
     path.write_text(text)
+
+
+def read_last_snapshot(path: pathlib.Path, names=("plastic_area_fraction",)) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The last snapshot of a ``fields.xdmf`` written by :func:`write_xdmf`: the vertices
+    (V, 2), the cells (C, 3) and the named cell fields {name: (C,)} (FE frame, the units
+    of the writer). KeyError names a field the file does not hold."""
+    import xml.etree.ElementTree as ElementTree
+    path = pathlib.Path(path)
+    grids = [g for g in ElementTree.parse(path).getroot().iter("Grid") if g.get("GridType") == "Uniform"]
+    if not grids:
+        raise ValueError(f"{path} holds no snapshot")
+    last = grids[-1]
+
+    def read(item):
+        shape = tuple(int(n) for n in item.get("Dimensions").split())
+        dtype = "<i8" if item.get("NumberType") == "Int" else "<f8"
+        return np.fromfile(path.parent / item.text.strip(), dtype=dtype, count=int(np.prod(shape)),
+                           offset=int(item.get("Seek"))).reshape(shape)
+
+    attributes = {a.get("Name"): a for a in last.iter("Attribute") if a.get("Center") == "Cell"}
+    missing = [n for n in names if n not in attributes]
+    if missing:
+        raise KeyError(f"{path} has no cell field {missing[0]!r}")
+    return (read(last.find("Geometry/DataItem")), read(last.find("Topology/DataItem")),
+            {n: read(attributes[n].find("DataItem")) for n in names})

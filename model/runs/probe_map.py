@@ -26,6 +26,8 @@ import json
 import math
 import pathlib
 
+import numpy as np
+
 from model.runs.cache import cached_run
 from model.runs.experiments import flank_point
 
@@ -88,3 +90,32 @@ def probe_map(slopes_deg, depths, radii, force_max: float, scene: str = "surface
                              "x": x, "y": y, **fc,
                              "peak_lo": fc["force_lo"] / peak, "peak_hi": fc["force_hi"] / peak})
     return rows
+
+
+def site_plastic_depth(slope_deg: float, scene: str = "surface-probe", friction_deg: float = 30.0,
+                       fraction: float = 0.5, overrides=(), log=None) -> dict:
+    """The depth of the gravity state's plastic layer at the map's probe site: along the
+    inward normal from the point of the right flank ``fraction`` of the way from the apex
+    to the toe (``plastic_extent.plastic_depth``), from the quadrature points of the
+    gravity-only run of the map's pile (the same gravity part as the map's runs, so the
+    same state). Band: the mesh's surface size (``mesh.surface_size / mesh.refine``, units
+    of H); bins of half that, up to half the pile height. Returns the depth (H), its resolution (the bin), whether the
+    layer reached the deepest bin, the bins and the gravity run."""
+    from model.analysis.plastic_extent import plastic_depth
+    from model.runs.cache import cached_scene_run
+    from model.runs.experiments import gravity_only
+    from model.scenes.load import load_scene
+    base = load_scene(scene, list(overrides) + [f"geometry.slope_deg={slope_deg:g}",
+                                                f"material.friction_deg={friction_deg:g}",
+                                                f"material.dilatancy_deg={friction_deg:g}"])
+    gravity = cached_scene_run(gravity_only(base), log=log)
+    height = base["geometry"]["height"]
+    theta = math.radians(slope_deg)
+    size = base["mesh"]["surface_size"] / base["mesh"]["refine"]
+    with np.load(pathlib.Path(gravity) / "stress_qp.npz") as data:
+        x, plastic = data["x"], data["plastic"]
+    origin = flank_point(slope_deg, fraction, 0.0, height)
+    found = plastic_depth(x, plastic, origin, (-math.sin(theta), -math.cos(theta)), band=size, step=0.5 * size,
+                          max_depth=0.5 * height)
+    return {"slope_deg": float(slope_deg), "depth": found["depth"], "resolution": 0.5 * size,
+            "reached_max": found["reached_max"], "bins": found["bins"], "gravity_run": str(gravity)}
