@@ -127,3 +127,13 @@ def test_the_bottom_cells_of_a_real_pile_tile_its_base(tmp_path, monkeypatch):
     assert x0[0] == pytest.approx(-cot) and x1[-1] == pytest.approx(cot)
     assert np.allclose(x0[1:], x1[:-1])
     assert np.all((fraction >= 0) & (fraction <= 1))
+
+
+def test_depths_are_placed_against_the_layer_and_one_is_added_only_when_it_fits():
+    assert [pe.depth_side(d, 0.1, 0.025) for d in (0.02, 0.075, 0.09, 0.125, 0.2)] == \
+        ["inside", "inside", "boundary", "outside", "outside"]
+    # one depth inside a layer 0.1 deep: add the depth half-way to 0.075 (0.0475), on a 0.01 grid
+    assert pe.extra_inside_depth((0.02, 0.1), 0.1, 0.025) == pytest.approx(0.05)
+    # two already inside: nothing; a layer too thin for a second depth: nothing
+    assert pe.extra_inside_depth((0.02, 0.05, 0.1), 0.1, 0.025) is None
+    assert pe.extra_inside_depth((0.02, 0.1), 0.05, 0.025) is None

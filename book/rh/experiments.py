@@ -12,7 +12,8 @@ from .runs import BOOK_RUNS
 #: the cells of QUICK_MESH): those studies run many full-pile solves
 QUICK_EXPERIMENT_MESH = ("mesh.size=0.1", "mesh.apex_size=0.03", "mesh.surface_size=0.05")
 #: the second mesh level of the plate study: every mesh size divided by this factor
-PLATE_REFINE = 1.5
+#: (full builds; QUICK builds refine their coarser experiment mesh by QUICK_PLATE_REFINE)
+PLATE_REFINE, QUICK_PLATE_REFINE = 1.5, 1.25
 
 #: chapter 8, the paper's experiments: (study, settings) per build mode; each study runs
 #: through model.runs / model.runs.cache (cached by scene content + code version).
@@ -20,17 +21,25 @@ PLATE_REFINE = 1.5
 #: plate: slopes, base divisions n (segment width = base / n) with the segments run for
 #: each (None: the outer half, from the axis to the toe), the segments also run on the
 #: refined mesh, the prescribed displacement (units of H) and its increments.
-#: map: slopes, probe radii, the largest force ramped (rho g H^2) and its increments.
+#: choice: the base divisions tried, coarsest first, when the plates under a plastic bottom
+#: layer are chosen from the gravity state (C5), and how many plastic plates (each with
+#: one elastic control) are run.
+#: map: slopes, probe radii, the largest force ramped (rho g H^2) and its increments (the
+#: map's distances are the trials' depths, plus one chosen inside the FE plastic layer).
 EXPERIMENTS = {
     "full": {"piles": 4, "depths": (0.02, 0.06, 0.15), "levels": (0, 1, 2),
              "plate": {"slopes": (20.0, 30.0), "divisions": (10, 20),
-                       "segments": {10: (5, 7, 9), 20: (15, 17, 19)},
+                       "segments": {10: (5, 7, 9), 20: (17,)},
                        "refined": {10: (7, 9)}, "displacement": 0.004, "steps": 16},
-             "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06), "force_max": 0.02, "steps": 8}},
+             "choice": {"divisions": (10, 20, 40, 80), "plates": 1},
+             "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06),
+                     "force_max": 0.02, "steps": 8}},
     "quick": {"piles": 2, "depths": (0.02, 0.1), "levels": (0,),
-              "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": {10: (5, 7, 9)},
+              "plate": {"slopes": (20.0, 30.0), "divisions": (10,), "segments": {10: (9,)},
                         "refined": {}, "displacement": 0.004, "steps": 8},
-              "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06), "force_max": 0.02, "steps": 4}},
+              "choice": {"divisions": (10, 20, 40, 80), "plates": 1},
+              "map": {"slopes": (27.0, 30.0), "radii": (0.03, 0.06),
+                      "force_max": 0.02, "steps": 4}},
 }
 
 #: the sensitivity study's piles: (label, scene) below and at repose
@@ -46,5 +55,5 @@ def experiment_settings() -> dict:
     settings = dict(EXPERIMENTS["quick" if quick() else "full"])
     settings["mesh"] = list(QUICK_MESH) if quick() else []
     settings["experiment_mesh"] = list(QUICK_EXPERIMENT_MESH) if quick() else []
-    settings["plate_refine"] = PLATE_REFINE
+    settings["plate_refine"] = QUICK_PLATE_REFINE if quick() else PLATE_REFINE
     return settings

@@ -11,7 +11,9 @@ Two measurements of a converged state, both from the FE solution itself (no theo
    :data:`PLASTIC_SHARE` of its area is at yield, *elastic* when none of it is.
 2. *The plastic layer below the flank* at a probe's site (section 4): along the inward
    normal from a point of the flank, the depth where the plastic layer ends
-   (:func:`plastic_depth`), from the quadrature points near that line.
+   (:func:`plastic_depth`), from the quadrature points near that line; where a probe
+   depth lies against that layer (:func:`depth_side`), and a depth to add inside it when
+   fewer than two lie there (:func:`extra_inside_depth`).
 
 Frames and units: FE frame (x horizontal, axis x = 0, y up, base y = 0), lengths in H,
 weights in rho g H^2 per unit thickness. Numpy only.
@@ -140,3 +142,30 @@ def plastic_depth(x, plastic, origin, normal, band: float, step: float, max_dept
         else:
             run_open = False
     return {"depth": depth, "reached_max": bool(run_open and bins), "bins": bins}
+
+
+def depth_side(depth: float, layer_depth: float, resolution: float) -> str:
+    """Where a normal distance ``depth`` below the flank lies against a plastic layer of
+    measured depth ``layer_depth`` (uncertain by ``resolution``): "inside" when
+    depth <= D - resolution, "outside" when depth >= D + resolution, else "boundary"."""
+    if depth <= layer_depth - resolution + 1e-12:
+        return "inside"
+    if depth >= layer_depth + resolution - 1e-12:
+        return "outside"
+    return "boundary"
+
+
+def extra_inside_depth(depths, layer_depth: float, resolution: float, grid: float = 0.01) -> float | None:
+    """A depth to add so that two depths lie inside the layer (:func:`depth_side`): None
+    when two of ``depths`` already do, or when the layer cannot hold a second depth at
+    least ``resolution`` from the shallowest inside one; else the depth half-way between
+    that one (or the surface) and the deepest inside point D - resolution, rounded to the
+    nearest multiple of ``grid``."""
+    inside = sorted(d for d in depths if depth_side(d, layer_depth, resolution) == "inside")
+    if len(inside) >= 2:
+        return None
+    shallow = inside[0] if inside else 0.0
+    deepest = layer_depth - resolution
+    extra = round(round(0.5 * (shallow + deepest) / grid) * grid, 12)
+    fits = extra - shallow >= resolution - 1e-12 and depth_side(extra, layer_depth, resolution) == "inside"
+    return float(extra) if fits else None

@@ -22,6 +22,10 @@ x = 0, y up, tension positive) for positions and forces.
    control (``basal_segment.control = "plate"``, ``model.runs.plate``): F_c is the largest
    force along the plate's force-displacement path, and the column above the plate records
    how the pushed pile moves (the kinematic test of the wedge's slip direction).
+   :func:`choose_plates` picks the plates for the test "under the plastic wedge" from the
+   gravity state's bottom layer of cells (:func:`bottom_layer`,
+   ``model.analysis.plastic_extent``), and :func:`plate_displacement` scales each plate's
+   push to the weight of the column above it.
 
 2. Statistical test (section 4), :func:`failure_probability`: piles built at random
    angles theta ~ U[phi - delta, phi] (Bagnold hysteresis angle delta), and the same
