@@ -137,3 +137,24 @@ def test_depths_are_placed_against_the_layer_and_one_is_added_only_when_it_fits(
     # two already inside: nothing; a layer too thin for a second depth: nothing
     assert pe.extra_inside_depth((0.02, 0.05, 0.1), 0.1, 0.025) is None
     assert pe.extra_inside_depth((0.02, 0.1), 0.05, 0.025) is None
+
+
+TINY_PILE = ["mesh.size=0.15", "mesh.apex_size=0.05", "mesh.surface_size=0.08", "geometry.slope_deg=30"]
+
+
+def test_an_elastic_pile_offers_no_plate_under_a_plastic_layer_and_no_plastic_layer(tmp_path, monkeypatch):
+    # effects = gravity only: no point is ever at yield, so every division is tried, every
+    # segment but the toe's is elastic, nothing is chosen, and the layer below the flank
+    # has depth 0
+    monkeypatch.setenv("SANDPILE_RUN_CACHE", str(tmp_path / "runs"))
+    monkeypatch.setenv("SANDPILE_STATE_DIR", str(tmp_path / "states"))
+    from model.runs import experiments, probe_map
+    elastic = ['effects=["gravity", "basal_segment_load"]']
+    choice = experiments.choose_plates("basal-plate", TINY_PILE + elastic, (4, 8))
+    assert choice["divisions"] is None and choice["plastic"] == [] and choice["elastic"] == []
+    assert [t["divisions"] for t in choice["tried"]] == [4, 8]
+    for t in choice["tried"]:
+        assert t["plastic_intervals"] == []
+        assert {r["kind"] for r in t["segments"][:-1]} == {"elastic"} and t["segments"][-1]["kind"] == "toe"
+    site = probe_map.site_plastic_depth(30.0, overrides=TINY_PILE + ['effects=["gravity", "body_force_probe"]'])
+    assert site["depth"] == 0.0 and site["bins"]
