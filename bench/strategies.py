@@ -35,6 +35,9 @@ from .targets import strategy_targets
 #: configurations: NewtonSettings fields changed from today's (line search on ||R||, MUMPS LU, each
 #: step from the converged state); DEFAULT is the pile scenes' one
 TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
+MERIT_REUSE = {"homogeneous_scaling": True, "line_search": "merit", "linear_solver": "mumps-reuse"}
+#: the dropping tolerance of the block low-rank factors (MUMPS CNTL(7))
+BLR_TOLERANCE = 1e-4
 CONFIGS = {
     "today": {},
     "scaled start": {"homogeneous_scaling": True},
@@ -45,13 +48,33 @@ CONFIGS = {
                                      "linear_solver": "mumps-reuse"},
     "scaled start + merit + reuse + sequencing": {"homogeneous_scaling": True, "line_search": "merit",
                                                   "linear_solver": "mumps-reuse", "sequencing": True},
+    # apex points get 1e-3 C in the Jacobian (the residual stays exact): K_t is not singular there;
+    # always, or from a failed linear solve on
+    "merit + reuse + apex tangent": {**MERIT_REUSE, "apex_tangent": "always"},
+    "merit + reuse + apex on failure": {**MERIT_REUSE, "apex_tangent": "on-failure"},
+    # the first factors (of K_e: the unloaded state's tangent is C) kept while FGMRES needs < 20 iterations
+    "merit + reuse + apex + elastic preconditioner": {**MERIT_REUSE, "apex_tangent": "always",
+                                                      "reuse_refactor_after": 20, "reuse_max_krylov": 30},
+    # block low-rank MUMPS factors (ICNTL(35) = 1, dropping CNTL(7))
+    "merit + reuse + apex + BLR": {**MERIT_REUSE, "apex_tangent": "always", "blr_tolerance": BLR_TOLERANCE},
+    # PETSc SNES, FGMRES with the LU of a lagged Jacobian (snes_lag_preconditioner), Eisenstat-Walker
+    "SNES + lagged LU": {"homogeneous_scaling": True, "line_search": "merit", "nonlinear_solver": "snes",
+                         "linear_solver": "mumps",
+                         "apex_tangent": "always",
+                         "petsc_options": {"ksp_type": "fgmres", "snes_lag_preconditioner": 3, "snes_ksp_ew": True,
+                                           "ksp_max_it": 30}},
 }
 DEFAULT = "scaled start"   # the pile scenes' settings (model/scenes/*.toml)
 #: what each configuration adds to: it is kept when it is faster than this one (and gives today's answer)
 BASE = {"scaled start": "today", "scaled start + merit line search": "scaled start",
         "scaled start + merit + LDLT": "scaled start + merit line search",
         "scaled start + merit + reuse": "scaled start + merit line search",
-        "scaled start + merit + reuse + sequencing": "scaled start + merit + reuse"}
+        "scaled start + merit + reuse + sequencing": "scaled start + merit + reuse",
+        "merit + reuse + apex tangent": "scaled start + merit + reuse",
+        "merit + reuse + apex on failure": "scaled start + merit + reuse",
+        "merit + reuse + apex + elastic preconditioner": "merit + reuse + apex tangent",
+        "merit + reuse + apex + BLR": "merit + reuse + apex tangent",
+        "SNES + lagged LU": "scaled start"}
 #: a kept strategy's final displacement differs from today's by at most this (relative, l2)
 SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1

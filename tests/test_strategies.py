@@ -169,6 +169,11 @@ STRATEGIES = {
     "merit line search": {"line_search": "merit"},
     "LDLT": {"linear_solver": "mumps-ldlt"},
     "factorisation reuse": {"linear_solver": "mumps-reuse"},
+    "apex tangent": {"apex_tangent": "always"},
+    "apex tangent on failure with reuse": {"linear_solver": "mumps-reuse", "apex_tangent": "on-failure",
+                                           "line_search": "merit"},
+    "elastic preconditioner": {"linear_solver": "mumps-reuse", "reuse_refactor_after": 20, "reuse_max_krylov": 30},
+    "block low-rank reuse": {"linear_solver": "mumps-reuse", "blr_tolerance": 1e-6},
 }
 
 
@@ -197,8 +202,10 @@ def test_merit_line_search_is_used_for_associated_flow_only():
 def test_scene_names_of_linear_solvers_and_line_searches_are_the_models():
     from model.fem.linear import LINEAR_SOLVERS as fem_solvers
     from model.fem.newton import LINE_SEARCHES as fem_searches
-    from model.scenes.schema import LINE_SEARCHES, LINEAR_SOLVERS
+    from model.fem.newton import APEX_TANGENTS as fem_apex
+    from model.scenes.schema import APEX_TANGENTS, LINE_SEARCHES, LINEAR_SOLVERS
     assert tuple(fem_solvers) == LINEAR_SOLVERS and tuple(fem_searches) == LINE_SEARCHES
+    assert fem_apex == APEX_TANGENTS
 
 
 def test_ldlt_is_refused_for_a_non_symmetric_tangent():
@@ -207,3 +214,48 @@ def test_ldlt_is_refused_for_a_non_symmetric_tangent():
     with pytest.raises(SceneError, match="mumps-ldlt"):
         load_scene("below-repose", ["solver.linear_solver=mumps-ldlt", "material.dilatancy_deg=10"])
     load_scene("below-repose", ["solver.linear_solver=mumps-ldlt"])   # psi = phi: accepted
+
+
+def test_bad_strategy_settings_are_refused():
+    from model.fem.newton import NewtonSettings
+    with pytest.raises(ValueError, match="blr_tolerance"):
+        NewtonSettings(linear_solver="mumps", blr_tolerance=1e-6)   # approximate factors used alone
+    with pytest.raises(ValueError, match="reuse_refactor_after"):
+        NewtonSettings(linear_solver="mumps-reuse", reuse_refactor_after=20, reuse_max_krylov=10)
+    with pytest.raises(ValueError, match="apex_tangent"):
+        NewtonSettings(apex_tangent="sometimes")
+    with pytest.raises(ValueError, match="apex_jacobian_stiffness"):
+        NewtonSettings(apex_jacobian_stiffness=0.0)
+
+
+def test_block_low_rank_factors_are_requested_from_mumps():
+    """blr_tolerance > 0 sets MUMPS ICNTL(35) = 1 and CNTL(7) = the tolerance on the factors
+    the reused factorisation builds (read back after the factorisation); 0 leaves full-rank
+    factors. The solve reaches its tolerance either way."""
+    from mpi4py import MPI
+    from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings
+    A = _tridiagonal(50, np.full(50, 2.5))
+    for tolerance, icntl in ((1e-5, 1), (0.0, 0)):
+        solver = ReusedFactorisation(MPI.COMM_SELF, ReuseSettings(blr_tolerance=tolerance), A=A)
+        b = A.createVecLeft()
+        b.set(1.0)
+        x = b.duplicate()
+        assert solver.solve(A, b, x, residual_norm=1.0)
+        factor = solver.ksp.getPC().getFactorMatrix()
+        assert factor.getMumpsIcntl(35) == icntl and factor.getMumpsCntl(7) == pytest.approx(tolerance)
+        r = b.duplicate()
+        A.mult(x, r)
+        r.axpy(-1.0, b)
+        assert r.norm() <= solver.settings.eta_max * b.norm()
+        solver.destroy()
+
+
+def test_apex_tangent_reaches_the_newton_mode():
+    """solver.mode(settings) carries the apex stiffness (Jacobian only) for apex_tangent =
+    "always"; "never" and "on-failure" start from the exact tangent."""
+    import dataclasses
+    solver, _ = _solve("at-repose", ["loading.steps=1"])
+    assert solver.mode().apex_jacobian_stiffness == 0.0
+    for when, stiffness in (("always", 1e-3), ("on-failure", 0.0), ("never", 0.0)):
+        s = dataclasses.replace(solver.settings, apex_tangent=when, apex_jacobian_stiffness=1e-3)
+        assert solver.mode(s).apex_jacobian_stiffness == stiffness and solver.mode(s).material is solver.material

@@ -30,6 +30,24 @@ class ReuseSettings:
     eta_max: float = 0.1
     eta_min: float = 1e-12
     cholesky: bool = False     # LDL^T (MUMPS, symmetric tangent: psi = phi) instead of LU
+    blr_tolerance: float = 0.0  # MUMPS block low-rank factors (ICNTL(35), dropping CNTL(7)); 0: full rank
+
+
+def set_mumps_options(pc, null_pivots: bool, blr_tolerance: float = 0.0) -> None:
+    """MUMPS options of a factorising PC whose operator is set: null-pivot detection
+    (ICNTL(24), pivots below CNTL(3) = 1e-10) and block low-rank compression (ICNTL(35) = 1,
+    the automatic BLR variant, with the dropping tolerance CNTL(7) = ``blr_tolerance``;
+    the factors are then approximate, so they serve as a preconditioner, never alone)."""
+    if not (null_pivots or blr_tolerance > 0.0):
+        return
+    pc.setFactorSetUpSolverType()
+    factor = pc.getFactorMatrix()
+    if null_pivots:
+        factor.setMumpsIcntl(24, 1)
+        factor.setMumpsCntl(3, 1e-10)
+    if blr_tolerance > 0.0:
+        factor.setMumpsIcntl(35, 1)
+        factor.setMumpsCntl(7, blr_tolerance)
 
 
 class ReusedFactorisation:
@@ -59,11 +77,8 @@ class ReusedFactorisation:
         pc = ksp.getPC()
         pc.setType("cholesky" if self.settings.cholesky else "lu")
         pc.setFactorSolverType("mumps")
-        if self.null_pivots and self.A is not None:   # (as linear.configure_ksp: MUMPS detects null pivots)
-            pc.setFactorSetUpSolverType()
-            factor = pc.getFactorMatrix()
-            factor.setMumpsIcntl(24, 1)
-            factor.setMumpsCntl(3, 1e-10)
+        if self.A is not None:   # (as linear.configure_ksp)
+            set_mumps_options(pc, self.null_pivots, self.settings.blr_tolerance)
         return ksp
 
     def forcing(self, residual_norm: float) -> float:

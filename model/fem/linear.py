@@ -20,10 +20,12 @@ iterations, converged reason) of every solve (-99: failed, KSP rebuilt).
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from petsc4py import PETSc
 
-from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings
+from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings, set_mumps_options
 from model.fem.timing import Timings, timed
 
 #: the linear solvers a scene may name (``solver.linear_solver``)
@@ -32,7 +34,8 @@ FAILED = -99
 
 
 def configure_ksp(ksp, kind: str, null_pivots: bool) -> None:
-    """Set ``ksp`` up as the linear solver ``kind`` (one of :data:`LINEAR_SOLVERS`)."""
+    """Set ``ksp`` up as the linear solver ``kind`` (one of :data:`LINEAR_SOLVERS`); its
+    operator must be set (MUMPS's options need it)."""
     if kind not in LINEAR_SOLVERS:
         raise ValueError(f"unknown linear solver {kind!r}")
     if kind == "mumps-reuse":
@@ -45,11 +48,7 @@ def configure_ksp(ksp, kind: str, null_pivots: bool) -> None:
         pc.setType("cholesky" if kind == "mumps-ldlt" else "lu")
         if kind != "petsc-lu":
             pc.setFactorSolverType("mumps")
-            if null_pivots:
-                pc.setFactorSetUpSolverType()
-                factor = pc.getFactorMatrix()
-                factor.setMumpsIcntl(24, 1)
-                factor.setMumpsCntl(3, 1e-10)
+            set_mumps_options(pc, null_pivots)
     else:
         ksp.setType("gmres")
         ksp.setTolerances(rtol=1e-12, atol=1e-30, max_it=2000)
@@ -59,15 +58,17 @@ def configure_ksp(ksp, kind: str, null_pivots: bool) -> None:
 class LinearSolver:
     """``solve(A, b, du)``: du = A^-1 b, True when it succeeded with a finite result."""
 
-    def __init__(self, comm, A, kind: str, null_pivots: bool, timings: Timings, symmetric: bool = False):
+    def __init__(self, comm, A, kind: str, null_pivots: bool, timings: Timings, symmetric: bool = False,
+                 reuse: ReuseSettings | None = None):
         if kind not in LINEAR_SOLVERS:
             raise ValueError(f"unknown linear solver {kind!r}")
         self.comm, self.A, self.kind, self.null_pivots, self.timings = comm, A, kind, null_pivots, timings
         self.symmetric = symmetric   # (the caller's promise: the tangent is symmetric, psi = phi)
         self.history: list[tuple[int, int]] = []
         self._iterations = 0
-        self.reused = (ReusedFactorisation(comm, ReuseSettings(cholesky=symmetric), null_pivots=null_pivots,
-                                           A=A)
+        # (``reuse``: the reuse policy; its ``cholesky`` is replaced by ``symmetric``)
+        reuse = dataclasses.replace(reuse or ReuseSettings(), cholesky=symmetric)
+        self.reused = (ReusedFactorisation(comm, reuse, null_pivots=null_pivots, A=A)
                        if kind == "mumps-reuse" else None)
         self.ksp = self.reused.ksp if self.reused else self._make_ksp()
 

@@ -26,6 +26,8 @@ from model.fem.timing import timed
 
 #: the Newton drivers: the project's own loop, or PETSc SNES with the project's callbacks
 NONLINEAR_SOLVERS = ("newton", "snes")
+#: when the plain Newton attempts put apex_jacobian_stiffness C in the Jacobian at apex points
+APEX_TANGENTS = ("never", "on-failure", "always")
 #: the option prefixes a scene may pass (``solver.petsc_options``), without the leading "-"
 OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_mumps_")
 
@@ -93,6 +95,17 @@ class NewtonSettings:
     # returned to the apex during the dilatancy continuation (their exact tangent is 0, which
     # makes the tangent of a cell with all its points there singular)
     apex_jacobian_stiffness: float = 1e-3
+    # the same apex stiffness in the Jacobian of the plain Newton attempts: "never" (the exact
+    # tangent), "on-failure" (from the iteration whose linear solve failed on, that solve
+    # repeated with it) or "always". With c = 0 a point returned to the apex has a zero
+    # tangent; where cells have their points there the tangent is singular
+    apex_tangent: str = "never"
+    # linear_solver = "mumps-reuse" (factor_reuse.ReuseSettings): renew the factors when a solve
+    # took reuse_refactor_after FGMRES iterations or more, allow reuse_max_krylov with old
+    # factors; blr_tolerance > 0: block low-rank MUMPS factors (ICNTL(35), CNTL(7))
+    reuse_refactor_after: int = 5
+    reuse_max_krylov: int = 10
+    blr_tolerance: float = 0.0
     # "newton": the project's loop (newton()); "snes": PETSc SNES with the same residual,
     # Jacobian, line search and convergence test (model/fem/snes.py), plus petsc_options
     nonlinear_solver: str = "newton"
@@ -108,6 +121,17 @@ class NewtonSettings:
         if not (self.viscous_growth > 1.0 and self.viscous_min_growth > 1.0):
             raise ValueError(f"viscous_growth ({self.viscous_growth}) and viscous_min_growth "
                              f"({self.viscous_min_growth}) must be > 1")
+        if not (1 <= self.reuse_refactor_after <= self.reuse_max_krylov and 0.0 <= self.blr_tolerance < 1.0):
+            raise ValueError(f"reuse settings: need 1 <= reuse_refactor_after ({self.reuse_refactor_after}) <= "
+                             f"reuse_max_krylov ({self.reuse_max_krylov}) and blr_tolerance in [0, 1) "
+                             f"({self.blr_tolerance})")
+        if self.blr_tolerance > 0.0 and self.linear_solver != "mumps-reuse":
+            raise ValueError(f"blr_tolerance > 0 (approximate factors) needs linear_solver = 'mumps-reuse' (a "
+                             f"Krylov solve they precondition), got {self.linear_solver!r}")
+        if self.apex_tangent not in APEX_TANGENTS:
+            raise ValueError(f"apex_tangent must be one of {', '.join(APEX_TANGENTS)}, got {self.apex_tangent!r}")
+        if not 0.0 < self.apex_jacobian_stiffness <= 1.0:
+            raise ValueError(f"apex_jacobian_stiffness ({self.apex_jacobian_stiffness}) must be in (0, 1]")
         if not (len(self.viscous_schedule) >= 1 and 0 < self.viscous_schedule[0] <= self.viscous_schedule[-1]):
             raise ValueError(f"viscous_schedule must run from a first beta > 0 to a last one >= it, "
                              f"got {self.viscous_schedule!r}")
@@ -186,7 +210,16 @@ def newton(system: NonlinearSystem, load: str, load_factor: float, mode, setting
         if stop is not None:
             return NewtonResult(stop == "converged", iteration, norms, stop)
         system.assemble_jacobian()
-        if not system.solve_linear():
+        solved = system.solve_linear()
+        if not solved and settings.apex_tangent == "on-failure" and not mode.apex_jacobian_stiffness:
+            # (a zero tangent at apex points can make J singular: the same system with
+            # apex_jacobian_stiffness C there, for the rest of this attempt; R is unchanged)
+            mode = dataclasses.replace(mode, apex_jacobian_stiffness=settings.apex_jacobian_stiffness)
+            system.update(mode)
+            system.assemble_residual()
+            system.assemble_jacobian()
+            solved = system.solve_linear()
+        if not solved:
             return NewtonResult(False, iteration, norms, "linear solve failed (singular or ill-conditioned tangent)")
         norm, alpha = line_search(system, mode, norm, settings.line_search_max)
         if alphas is not None:

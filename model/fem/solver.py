@@ -43,6 +43,7 @@ import model.fem.continuation as continuation
 import model.fem.stepping as stepping
 import model.fem.stored_state as stored_state
 from model.fem.construction import SOFT_FILLER
+from model.fem.factor_reuse import ReuseSettings
 from model.fem.linear import LinearSolver
 from model.fem.newton import LINE_SEARCHES, NewtonResult, NewtonSettings, backtracking_line_search, newton
 from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
@@ -116,7 +117,10 @@ class ElastoplasticSolver:
         # tangent, the filler, the apex stiffness and the Duvaut-Lions blend all are)
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
                                    null_pivots=self.construction, timings=self.timings,
-                                   symmetric=material.dilatancy_deg == material.friction_deg)
+                                   symmetric=material.dilatancy_deg == material.friction_deg,
+                                   reuse=ReuseSettings(max_krylov=self.settings.reuse_max_krylov,
+                                                       refactor_after=self.settings.reuse_refactor_after,
+                                                       blr_tolerance=self.settings.blr_tolerance))
         self._snes_driver, self._snes_key = None, None
 
     # ----------------------------------------------------- problem, by its old names
@@ -179,9 +183,14 @@ class ElastoplasticSolver:
         else:
             self.reached_probe_factor = value
 
-    def mode(self) -> UpdateMode:
-        """The update mode of the problem itself: the inviscid law of ``material``."""
-        return UpdateMode(self.material)
+    def mode(self, settings: NewtonSettings | None = None) -> UpdateMode:
+        """The update mode of the problem itself: the inviscid law of ``material``, with
+        ``settings.apex_jacobian_stiffness`` C in the Jacobian at apex points when
+        ``settings.apex_tangent`` is "always" (default settings: ``self.settings``; the
+        stress and so the residual stay exact)."""
+        s = settings or self.settings
+        return UpdateMode(self.material, apex_jacobian_stiffness=s.apex_jacobian_stiffness
+                          if s.apex_tangent == "always" else 0.0)
 
     # ----------------------------------------------- the Newton system (protocol)
     def set_factor(self, load: str, value: float) -> None:
@@ -272,8 +281,8 @@ class ElastoplasticSolver:
         attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
                        line_search=self.line_search(s), alphas=self.line_search_steps)
         if s.nonlinear_solver == "snes":
-            return self._snes(s).solve(load, load_factor, mode or self.mode(), s, **attempt)
-        return newton(self, load, load_factor, mode or self.mode(), s, **attempt)
+            return self._snes(s).solve(load, load_factor, mode or self.mode(s), s, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(s), s, **attempt)
 
     def _snes(self, settings: NewtonSettings) -> SnesNewton:
         """The SNES of ``settings`` (built at first use, rebuilt when the linear solver or

@@ -73,6 +73,7 @@ CONTINUATION_MODES = ("on-failure", "always", "never")
 #: model.fem.newton.LINE_SEARCHES implement them; a test checks that the names agree)
 LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg")
 LINE_SEARCHES = ("residual", "merit")
+APEX_TANGENTS = ("never", "on-failure", "always")   # (model.fem.newton.APEX_TANGENTS)
 SCHEMA: dict[str, dict[str, tuple]] = {
     "geometry": {
         "slope_deg": (float, lambda x: 0 < x < 90, "an angle in (0, 90) degrees"),
@@ -107,6 +108,8 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "linear_solver": (str, lambda x: x in LINEAR_SOLVERS, "mumps, mumps-ldlt, mumps-reuse, petsc-lu or gmres-gamg"),
         "line_search": (str, lambda x: x in LINE_SEARCHES, "residual or merit"),
         "homogeneous_scaling": (bool, None, "true or false"),
+        "apex_tangent": (str, lambda x: x in APEX_TANGENTS, "never, on-failure or always"),
+        "blr_tolerance": (float, lambda x: 0 <= x < 1, "in [0, 1) (0: full-rank factors)"),
         "viscous_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "dilatancy_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "stall_iterations": (int, lambda x: 0 <= x <= 1000, "an integer in [0, 1000]"),
@@ -172,6 +175,7 @@ DEFAULTS = {
     "loading": {"steps": 5, "unit_weight": 1.0},
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
                "linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False,
+               "apex_tangent": "never", "blr_tolerance": 0.0,
                "viscous_continuation": "on-failure",
                "dilatancy_continuation": "on-failure", "stall_iterations": 10,
                "nonlinear_solver": "newton"},
@@ -225,6 +229,11 @@ MEANINGS = {
                           "sign of R(u + a d) . d (the slope of the convex potential; psi = phi, else backtracking)",
     "solver.homogeneous_scaling": "c = 0 under gravity alone: start each later load step from the converged state "
                                   "scaled to its load factor (exact; no Newton iteration needed)",
+    "solver.apex_tangent": "Newton's Jacobian at points returned to the cone's apex, whose exact tangent is 0 "
+                           "(c = 0: it can make the tangent singular): 1e-3 C there always, from a failed linear "
+                           "solve on (that solve repeated; on-failure), or never; the residual stays exact",
+    "solver.blr_tolerance": "block low-rank MUMPS factors (ICNTL(35), dropping tolerance CNTL(7)) for "
+                            "linear_solver = mumps-reuse, whose FGMRES corrects them (0: full-rank factors)",
     "solver.viscous_continuation": "the Duvaut-Lions viscoplastic continuation of a failing step",
     "solver.dilatancy_continuation": "the continuation in psi from phi down of a failing step (psi < phi)",
     "solver.stall_iterations": "abandon a Newton attempt whose residual has not halved in this many "
