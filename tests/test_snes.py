@@ -19,7 +19,8 @@ from conftest import COARSE
 #: today's configuration of the project's loop, the one the named SNES configuration reproduces
 #: (the pile scenes default to the strategies of bench/strategies.py: factorisation reuse, the
 #: merit line search and the scaled start, which are the loop's own)
-TODAY = {"linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False}
+TODAY = {"linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False,
+         "apex_tangent": "never"}
 
 _MESHES = {}
 

@@ -163,7 +163,8 @@ def _solve(scene, overrides, **settings):
 
 
 #: the strategies against today's configuration (line search on ||R||, MUMPS LU, no scaled start)
-TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
+TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False,
+         "apex_tangent": "never"}
 STRATEGIES = {
     "scaled start": {"homogeneous_scaling": True},
     "merit line search": {"line_search": "merit"},
@@ -259,3 +260,27 @@ def test_apex_tangent_reaches_the_newton_mode():
     for when, stiffness in (("always", 1e-3), ("on-failure", 0.0), ("never", 0.0)):
         s = dataclasses.replace(solver.settings, apex_tangent=when, apex_jacobian_stiffness=1e-3)
         assert solver.mode(s).apex_jacobian_stiffness == stiffness and solver.mode(s).material is solver.material
+
+
+def test_phases_split_a_history_at_the_last_change_of_state():
+    """A made-up history: states change in iterations 1-2 (0-based; the first has no
+    predecessor), then not: global phase 3 iterations (two damped), local 2 (one damped)."""
+    from bench.strategies import phases
+    run = {"history": {"alphas": [1.0, 0.5, 0.25, 1.0, 0.5],
+                       "jacobian_states": [{"changed": None, "apex": 0}, {"changed": 7, "apex": 2},
+                                           {"changed": 3, "apex": 4}, {"changed": 0, "apex": 4},
+                                           {"changed": 0, "apex": 4}]}}
+    assert phases(run) == {"iterations": 5, "global": 3, "local": 2, "damped_global": 2, "damped_local": 1,
+                           "largest_change": 7, "largest_apex": 4}
+    assert phases({"history": {"alphas": [], "jacobian_states": []}}) is None
+
+
+def test_jacobian_states_record_a_settled_plastic_set_at_convergence():
+    """The coarse at-repose pile, one load step: one record per Jacobian after the first
+    (whose start, the unloaded state, has no return map); the last Newton iterations of a
+    converged solve change no point's return type, and some points are plastic."""
+    solver, _ = _solve("at-repose", ["loading.steps=1"], **TODAY)
+    states = solver.jacobian_states
+    assert solver.steps[0].converged and len(states) == solver.steps[0].iterations - 1
+    assert states[0]["changed"] is None and all(st["changed"] >= 0 for st in states[1:])
+    assert states[-1]["changed"] == 0 and solver.commits[-1]["plastic_points"] > 0

@@ -36,7 +36,7 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
-from model.constitutive.material import MohrCoulomb
+from model.constitutive.material import APEX, MohrCoulomb
 import model.fem.compat as fc
 import model.fem.construction as construction
 import model.fem.continuation as continuation
@@ -94,6 +94,8 @@ class ElastoplasticSolver:
         self.steps: list[StepRecord] = []
         self.line_search_steps: list[float] = []
         self.commits: list[dict] = []   # after each commit: load factors, plastic fraction and points
+        self.jacobian_states: list[dict] = []   # per Jacobian assembly (assemble_jacobian)
+        self._last_types = None
         self.construction = bool(construction)
         self.filler_stiffness = SOFT_FILLER if filler_stiffness is None else float(filler_stiffness)
         # c = 0 under gravity alone: the solution is homogeneous of degree 1 in the load
@@ -254,9 +256,25 @@ class ElastoplasticSolver:
         return self.problem.assemble_residual()
 
     def assemble_jacobian(self) -> None:
-        """J into ``A`` from the tangent of the current state (completed first)."""
+        """J into ``A`` from the tangent of the current state (completed first). Appends
+        to ``jacobian_states`` what the state of this Jacobian is: owned points whose
+        return type (elastic, plane, edge, apex) differs from that of the previous
+        Jacobian's state (None for the first), and owned points at the cone's apex."""
         self.complete_tangent()
+        self._record_jacobian_state()
         self.problem.assemble_jacobian()
+
+    def _record_jacobian_state(self) -> None:
+        result = self.trial.result
+        if result is None:   # (elastic or partly placed problems: not recorded)
+            return
+        n_owned = fc.num_owned_cells(self.domain)
+        types = np.asarray(result.return_type).reshape(self.fields.shape)[:n_owned]
+        changed = None if self._last_types is None or self._last_types.shape != types.shape else \
+            self.comm.allreduce(int(np.count_nonzero(types != self._last_types)))
+        self._last_types = types.copy()
+        self.jacobian_states.append({"changed": changed,
+                                     "apex": self.comm.allreduce(int(np.count_nonzero(types == APEX)))})
 
     def solve_linear(self) -> bool:
         """du = -J^-1 R (from ``A`` and ``b`` as assembled); False when it failed."""
