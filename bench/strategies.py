@@ -12,6 +12,11 @@ of the final displacement from today's configuration's (the "same answer" check:
 strategy is kept only when it is faster than the configuration it adds to, ``BASE``, and
 this is below ``SAME_ANSWER``).
 
+Per solve the finest level's history is kept: each Newton iteration's accepted step length
+and the state of its Jacobian (``ElastoplasticSolver.jacobian_states``: points whose return
+type changed since the previous Jacobian, points at the cone's apex); :func:`phases` splits
+the iterations into the global phase (the plastic set still moving) and the local one.
+
 Mesh sequencing (:func:`sequenced_solve`) solves the scene on ``SEQUENCING_LEVELS``
 coarser meshes (every size doubled per level) first; for c = 0 under gravity alone one
 load step at the full load is the whole ramp (the problem is homogeneous of degree 1), the
@@ -34,7 +39,8 @@ from .targets import strategy_targets
 
 #: configurations: NewtonSettings fields changed from today's (line search on ||R||, MUMPS LU, each
 #: step from the converged state); DEFAULT is the pile scenes' one
-TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False}
+TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False,
+         "apex_tangent": "never", "blr_tolerance": 0.0}
 MERIT_REUSE = {"homogeneous_scaling": True, "line_search": "merit", "linear_solver": "mumps-reuse"}
 #: the dropping tolerance of the block low-rank factors (MUMPS CNTL(7))
 BLR_TOLERANCE = 1e-4
@@ -64,7 +70,7 @@ CONFIGS = {
                          "petsc_options": {"ksp_type": "fgmres", "snes_lag_preconditioner": 3, "snes_ksp_ew": True,
                                            "ksp_max_it": 30}},
 }
-DEFAULT = "scaled start"   # the pile scenes' settings (model/scenes/*.toml)
+DEFAULT = "merit + reuse + apex + BLR"   # the pile scenes' settings (model/scenes/*.toml)
 #: what each configuration adds to: it is kept when it is faster than this one (and gives today's answer)
 BASE = {"scaled start": "today", "scaled start + merit line search": "scaled start",
         "scaled start + merit + LDLT": "scaled start + merit line search",
@@ -78,20 +84,33 @@ BASE = {"scaled start": "today", "scaled start + merit line search": "scaled sta
 #: a kept strategy's final displacement differs from today's by at most this (relative, l2)
 SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1
+#: the configurations that lost to the one they add to on every level measured (book chapter 9),
+#: measured in the full run only, on the smallest level
+FULL_ONLY = ("merit + reuse + apex + elastic preconditioner", "SNES + lagged LU")
 #: cases: label -> (scene, overrides, configurations measured, mesh levels: full, QUICK)
 CASES = {
     "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
     "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT, "scaled start + merit + reuse"],
                             ([20000], [1200])),
-    "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit line search",
-                                                 "scaled start + merit + reuse"],
+    "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit + reuse"],
                             ([20000], [1200])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT,
                                                                             "scaled start + merit + reuse"],
                               ([5000], [1200])),
 }
-#: the largest level on which every configuration runs (above it only today's and the default): full, QUICK
-ALL_CONFIGS_UP_TO = (20000, 2500)
+#: the largest level on which every configuration runs (full, QUICK); above it today's, the
+#: default and merit + reuse (the configuration the default adds to) up to LARGEST_THREE,
+#: and on larger levels today's and the default only
+ALL_CONFIGS_UP_TO = (5000, 1200)
+LARGEST_THREE = (20000, 5000)
+
+
+def level_configs(configs: list, cells: float, q: bool) -> list:
+    """The configurations of ``configs`` measured on a level of ``cells`` (QUICK ``q``)."""
+    if cells <= ALL_CONFIGS_UP_TO[q]:
+        return [n for n in configs if not (q and n in FULL_ONLY)]
+    keep = ("today", DEFAULT, "scaled start + merit + reuse") if cells <= LARGEST_THREE[q] else ("today", DEFAULT)
+    return [n for n in configs if n in keep]
 
 
 def _factorisations() -> int:
@@ -120,6 +139,10 @@ def _record(solvers, seconds, factorisations, converged, failure) -> dict:
             "finest_iterations": int(sum(r.iterations for r in finest.steps)),
             "backtracked": int(sum(a < 1.0 for s in solvers for a in s.line_search_steps)),
             "line_search_steps": int(sum(len(s.line_search_steps) for s in solvers)),
+            # per Newton iteration of the finest level: the accepted step length and what the
+            # state of its Jacobian was (points changed since the previous one, points at the apex)
+            "history": {"alphas": [float(a) for a in finest.line_search_steps],
+                        "jacobian_states": list(finest.jacobian_states)},
             # the solve's time split (ElastoplasticSolver.timings, summed over the levels)
             "timings": {k: float(sum(s.timings.as_dict()[k] for s in solvers))
                         for k in ("assembly", "linear_solve", "constitutive_update", "total")}}
@@ -267,8 +290,7 @@ def study(cases=None) -> dict:
             continue
         case = {"scene": scene, "overrides": extra, "levels": []}
         for cells in levels[1] if q else levels[0]:
-            names = configs if cells <= ALL_CONFIGS_UP_TO[q] else \
-                [n for n in configs if n in ("today", DEFAULT, "scaled start + merit + reuse")]
+            names = level_configs(configs, cells, q)
             case["levels"].append(_level(scene, extra, cells, names))
         for name in configs:
             finest = [(lv["cells"], lv["configs"][name]["finest_iterations"]) for lv in case["levels"]
@@ -287,6 +309,26 @@ def study(cases=None) -> dict:
         else:
             say(f"strategy cost reported: {t['label']}: today {t['today']}, default {t['default']}")
     return out
+
+
+def phases(run: dict) -> dict | None:
+    """Where a solve's Newton iterations go (finest level): the "global" phase runs up to
+    the last Jacobian whose state still differs from the previous one's at some point (the
+    plastic set is still moving), the "local" phase is the rest (a fixed set of plastic
+    points, return types included). With the damped steps (alpha < 1) of each, the largest
+    count of points changing state and of points at the cone's apex. None when the run
+    has no history (it was recorded without one)."""
+    history = run.get("history")
+    if not history or not history["jacobian_states"]:
+        return None
+    states, alphas = history["jacobian_states"], history["alphas"]
+    moving = [i for i, st in enumerate(states) if st["changed"]]
+    split = (moving[-1] + 1) if moving else 1
+    return {"iterations": len(states), "global": split, "local": len(states) - split,
+            "damped_global": sum(a < 1.0 for a in alphas[:split]),
+            "damped_local": sum(a < 1.0 for a in alphas[split:]),
+            "largest_change": max((st["changed"] or 0) for st in states),
+            "largest_apex": max(st["apex"] for st in states)}
 
 
 def median_cost(case: dict, name: str) -> float:

@@ -20,7 +20,7 @@ from conftest import COARSE
 #: (the pile scenes default to the strategies of bench/strategies.py: factorisation reuse, the
 #: merit line search and the scaled start, which are the loop's own)
 TODAY = {"linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False,
-         "apex_tangent": "never"}
+         "apex_tangent": "never", "blr_tolerance": 0.0}
 
 _MESHES = {}
 

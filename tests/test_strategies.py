@@ -164,7 +164,7 @@ def _solve(scene, overrides, **settings):
 
 #: the strategies against today's configuration (line search on ||R||, MUMPS LU, no scaled start)
 TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scaling": False,
-         "apex_tangent": "never"}
+         "apex_tangent": "never", "blr_tolerance": 0.0}
 STRATEGIES = {
     "scaled start": {"homogeneous_scaling": True},
     "merit line search": {"line_search": "merit"},
@@ -220,7 +220,7 @@ def test_ldlt_is_refused_for_a_non_symmetric_tangent():
 def test_bad_strategy_settings_are_refused():
     from model.fem.newton import NewtonSettings
     with pytest.raises(ValueError, match="blr_tolerance"):
-        NewtonSettings(linear_solver="mumps", blr_tolerance=1e-6)   # approximate factors used alone
+        NewtonSettings(linear_solver="mumps-reuse", blr_tolerance=1.0)
     with pytest.raises(ValueError, match="reuse_refactor_after"):
         NewtonSettings(linear_solver="mumps-reuse", reuse_refactor_after=20, reuse_max_krylov=10)
     with pytest.raises(ValueError, match="apex_tangent"):

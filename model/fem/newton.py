@@ -102,7 +102,8 @@ class NewtonSettings:
     apex_tangent: str = "never"
     # linear_solver = "mumps-reuse" (factor_reuse.ReuseSettings): renew the factors when a solve
     # took reuse_refactor_after FGMRES iterations or more, allow reuse_max_krylov with old
-    # factors; blr_tolerance > 0: block low-rank MUMPS factors (ICNTL(35), CNTL(7))
+    # factors; blr_tolerance > 0: block low-rank MUMPS factors (ICNTL(35), CNTL(7)), which
+    # FGMRES corrects (the other linear solvers ignore it: their factors are used alone)
     reuse_refactor_after: int = 5
     reuse_max_krylov: int = 10
     blr_tolerance: float = 0.0
@@ -125,9 +126,6 @@ class NewtonSettings:
             raise ValueError(f"reuse settings: need 1 <= reuse_refactor_after ({self.reuse_refactor_after}) <= "
                              f"reuse_max_krylov ({self.reuse_max_krylov}) and blr_tolerance in [0, 1) "
                              f"({self.blr_tolerance})")
-        if self.blr_tolerance > 0.0 and self.linear_solver != "mumps-reuse":
-            raise ValueError(f"blr_tolerance > 0 (approximate factors) needs linear_solver = 'mumps-reuse' (a "
-                             f"Krylov solve they precondition), got {self.linear_solver!r}")
         if self.apex_tangent not in APEX_TANGENTS:
             raise ValueError(f"apex_tangent must be one of {', '.join(APEX_TANGENTS)}, got {self.apex_tangent!r}")
         if not 0.0 < self.apex_jacobian_stiffness <= 1.0:

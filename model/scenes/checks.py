@@ -251,9 +251,6 @@ def _cross_checks(scene: dict) -> None:
     if scene["solver"].get("nonlinear_solver", "newton") == "snes" and scene["solver"]["linear_solver"] == "mumps-reuse":
         raise SceneError("solver.linear_solver = 'mumps-reuse' is the project's Newton loop's; with "
                          "solver.nonlinear_solver = 'snes' use mumps (and reuse factors through solver.petsc_options)")
-    if scene["solver"].get("blr_tolerance", 0.0) > 0 and scene["solver"]["linear_solver"] != "mumps-reuse":
-        raise SceneError(f"solver.blr_tolerance > 0 (approximate factors) needs solver.linear_solver = 'mumps-reuse', "
-                         f"whose FGMRES corrects them; got {scene['solver']['linear_solver']!r}")
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")

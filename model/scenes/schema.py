@@ -233,7 +233,8 @@ MEANINGS = {
                            "(c = 0: it can make the tangent singular): 1e-3 C there always, from a failed linear "
                            "solve on (that solve repeated; on-failure), or never; the residual stays exact",
     "solver.blr_tolerance": "block low-rank MUMPS factors (ICNTL(35), dropping tolerance CNTL(7)) for "
-                            "linear_solver = mumps-reuse, whose FGMRES corrects them (0: full-rank factors)",
+                            "linear_solver = mumps-reuse, whose FGMRES corrects them (0: full-rank factors; the other "
+                            "linear solvers ignore it)",
     "solver.viscous_continuation": "the Duvaut-Lions viscoplastic continuation of a failing step",
     "solver.dilatancy_continuation": "the continuation in psi from phi down of a failing step (psi < phi)",
     "solver.stall_iterations": "abandon a Newton attempt whose residual has not halved in this many "
