@@ -114,7 +114,7 @@ def test_three_paths_reach_the_same_inviscid_solution(psi):
 
 def test_dilatancy_continuation_leaves_the_target_material_in_place():
     solver = _solver("below-repose", "material.dilatancy_deg=5", dilatancy_continuation="always",
-                     viscous_continuation="never")
+                     viscous_continuation="never", apex_tangent="never")
     material = solver.material
     solver.solve(2)
     assert solver.material is material and solver.material.dilatancy_deg == 5.0

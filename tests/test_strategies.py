@@ -255,7 +255,7 @@ def test_apex_tangent_reaches_the_newton_mode():
     """solver.mode(settings) carries the apex stiffness (Jacobian only) for apex_tangent =
     "always"; "never" and "on-failure" start from the exact tangent."""
     import dataclasses
-    solver, _ = _solve("at-repose", ["loading.steps=1"])
+    solver, _ = _solve("at-repose", ["loading.steps=1"], **TODAY)
     assert solver.mode().apex_jacobian_stiffness == 0.0
     for when, stiffness in (("always", 1e-3), ("on-failure", 0.0), ("never", 0.0)):
         s = dataclasses.replace(solver.settings, apex_tangent=when, apex_jacobian_stiffness=1e-3)
