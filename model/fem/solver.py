@@ -36,13 +36,14 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
-from model.constitutive.material import MohrCoulomb
+from model.constitutive.material import APEX, MohrCoulomb
 import model.fem.compat as fc
 import model.fem.construction as construction
 import model.fem.continuation as continuation
 import model.fem.stepping as stepping
 import model.fem.stored_state as stored_state
 from model.fem.construction import SOFT_FILLER
+from model.fem.factor_reuse import ReuseSettings
 from model.fem.linear import LinearSolver
 from model.fem.newton import LINE_SEARCHES, NewtonResult, NewtonSettings, backtracking_line_search, newton
 from model.fem.problem import DirichletSpec, DiscreteProblem, Loads, PrescribedDisplacement, ProbeLoad
@@ -93,6 +94,8 @@ class ElastoplasticSolver:
         self.steps: list[StepRecord] = []
         self.line_search_steps: list[float] = []
         self.commits: list[dict] = []   # after each commit: load factors, plastic fraction and points
+        self.jacobian_states: list[dict] = []   # per Jacobian assembly (assemble_jacobian)
+        self._last_types = None
         self.construction = bool(construction)
         self.filler_stiffness = SOFT_FILLER if filler_stiffness is None else float(filler_stiffness)
         # c = 0 under gravity alone: the solution is homogeneous of degree 1 in the load
@@ -116,7 +119,10 @@ class ElastoplasticSolver:
         # tangent, the filler, the apex stiffness and the Duvaut-Lions blend all are)
         self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
                                    null_pivots=self.construction, timings=self.timings,
-                                   symmetric=material.dilatancy_deg == material.friction_deg)
+                                   symmetric=material.dilatancy_deg == material.friction_deg,
+                                   reuse=ReuseSettings(max_krylov=self.settings.reuse_max_krylov,
+                                                       refactor_after=self.settings.reuse_refactor_after,
+                                                       blr_tolerance=self.settings.blr_tolerance))
         self._snes_driver, self._snes_key = None, None
 
     # ----------------------------------------------------- problem, by its old names
@@ -179,9 +185,14 @@ class ElastoplasticSolver:
         else:
             self.reached_probe_factor = value
 
-    def mode(self) -> UpdateMode:
-        """The update mode of the problem itself: the inviscid law of ``material``."""
-        return UpdateMode(self.material)
+    def mode(self, settings: NewtonSettings | None = None) -> UpdateMode:
+        """The update mode of the problem itself: the inviscid law of ``material``, with
+        ``settings.apex_jacobian_stiffness`` C in the Jacobian at apex points when
+        ``settings.apex_tangent`` is "always" (default settings: ``self.settings``; the
+        stress and so the residual stay exact)."""
+        s = settings or self.settings
+        return UpdateMode(self.material, apex_jacobian_stiffness=s.apex_jacobian_stiffness
+                          if s.apex_tangent == "always" else 0.0)
 
     # ----------------------------------------------- the Newton system (protocol)
     def set_factor(self, load: str, value: float) -> None:
@@ -245,9 +256,25 @@ class ElastoplasticSolver:
         return self.problem.assemble_residual()
 
     def assemble_jacobian(self) -> None:
-        """J into ``A`` from the tangent of the current state (completed first)."""
+        """J into ``A`` from the tangent of the current state (completed first). Appends
+        to ``jacobian_states`` what the state of this Jacobian is: owned points whose
+        return type (elastic, plane, edge, apex) differs from that of the previous
+        Jacobian's state (None for the first), and owned points at the cone's apex."""
         self.complete_tangent()
+        self._record_jacobian_state()
         self.problem.assemble_jacobian()
+
+    def _record_jacobian_state(self) -> None:
+        result = self.trial.result
+        if result is None:   # (elastic or partly placed problems: not recorded)
+            return
+        n_owned = fc.num_owned_cells(self.domain)
+        types = np.asarray(result.return_type).reshape(self.fields.shape)[:n_owned]
+        changed = None if self._last_types is None or self._last_types.shape != types.shape else \
+            self.comm.allreduce(int(np.count_nonzero(types != self._last_types)))
+        self._last_types = types.copy()
+        self.jacobian_states.append({"changed": changed,
+                                     "apex": self.comm.allreduce(int(np.count_nonzero(types == APEX)))})
 
     def solve_linear(self) -> bool:
         """du = -J^-1 R (from ``A`` and ``b`` as assembled); False when it failed."""
@@ -272,8 +299,8 @@ class ElastoplasticSolver:
         attempt = dict(restart=restart, rtol=rtol, max_iterations=max_iterations, stall=stall,
                        line_search=self.line_search(s), alphas=self.line_search_steps)
         if s.nonlinear_solver == "snes":
-            return self._snes(s).solve(load, load_factor, mode or self.mode(), s, **attempt)
-        return newton(self, load, load_factor, mode or self.mode(), s, **attempt)
+            return self._snes(s).solve(load, load_factor, mode or self.mode(s), s, **attempt)
+        return newton(self, load, load_factor, mode or self.mode(s), s, **attempt)
 
     def _snes(self, settings: NewtonSettings) -> SnesNewton:
         """The SNES of ``settings`` (built at first use, rebuilt when the linear solver or
