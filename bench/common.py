@@ -47,8 +47,28 @@ RESULTS_DIR = BENCH_DIR / "results"
 DEFAULT_SIZES = (0.03, 0.005, 0.015)
 DEFAULT_SCENES = ("below-repose", "at-repose")
 
-#: PETSc events of the linear solve (MUMPS LU: symbolic, numeric, triangular solves)
-LU_EVENTS = ("MatLUFactorSym", "MatLUFactorNum", "MatSolve", "PCSetUp", "KSPSolve")
+#: PETSc events of the linear solve (MUMPS LU or, for a symmetric tangent, LDLT = PETSc's
+#: Cholesky events: symbolic, numeric, triangular solves)
+LU_EVENTS = ("MatLUFactorSym", "MatLUFactorNum", "MatCholFctrSym", "MatCholFctrNum", "MatSolve", "PCSetUp",
+             "KSPSolve")
+#: the linear solver of the elastic solve that is the unit of cost (every stage, whatever the
+#: scene's own solver): MUMPS LU without block low-rank compression
+ELASTIC_REFERENCE = {"linear_solver": "mumps", "blr_tolerance": 0.0}
+
+
+def factorisation_counts(lu_events: dict) -> dict:
+    """Numeric factorisations and symbolic analyses (LU and LDLT together) of a run's
+    ``lu_events`` (:data:`LU_EVENTS` differences): {"numeric", "symbolic"}."""
+    def count(*names):
+        return sum(lu_events.get(n, {"count": 0})["count"] for n in names)
+    return {"numeric": count("MatLUFactorNum", "MatCholFctrNum"), "symbolic": count("MatLUFactorSym", "MatCholFctrSym")}
+
+
+def elastic_reference_settings(problem):
+    """The scene's Newton settings with the linear solver of the elastic unit of cost
+    (:data:`ELASTIC_REFERENCE`)."""
+    import dataclasses
+    return dataclasses.replace(problem.problem.newton, **ELASTIC_REFERENCE)
 
 
 def quick() -> bool:
@@ -259,6 +279,8 @@ def timed_solve(problem: Problem, elastic_only=False, steps=None, record_trials=
     ``SolveFailed``, so ``timings.total`` is set to it here)."""
     from model.fem.solver import SolveFailed
     t0 = time.perf_counter()
+    if elastic_only and settings is None:
+        settings = elastic_reference_settings(problem)
     solver = problem.solver(elastic_only=elastic_only, record_trials=record_trials, settings=settings,
                             material=material)
     setup = time.perf_counter() - t0
@@ -340,13 +362,17 @@ def strip_private(d: dict) -> dict:
 def split_of(run: dict) -> dict:
     """Seconds of the parts of a solve (they sum to ``total``), from an instrumented run.
 
-    assembly = residual + Jacobian; linear = LU symbolic + numeric + triangular solves +
+    assembly = residual + Jacobian; linear = LU symbolic + numeric + triangular solves ("LU"
+    here is MUMPS's factorisation, LU or LDLT: PETSc's LU and Cholesky events together) +
     the rest of KSPSolve/PC set-up; constitutive = strain evaluation + return map + the
     rest (trial stress, Duvaut-Lions mix, scatter into the quadrature functions); other =
     what the loop spends outside these (line-search vector updates, norms, commits)."""
     t, sp, lu = run["timings"], run["split"], run["lu_events"]
     res, jac = sp["residual_assembly"]["seconds"], sp["jacobian_assembly"]["seconds"]
-    sym, num, tri = (lu[k]["seconds"] for k in ("MatLUFactorSym", "MatLUFactorNum", "MatSolve"))
+    def seconds(*names):
+        return sum(lu.get(k, {"seconds": 0.0})["seconds"] for k in names)
+    sym, num = seconds("MatLUFactorSym", "MatCholFctrSym"), seconds("MatLUFactorNum", "MatCholFctrNum")
+    tri = seconds("MatSolve")
     linear_rest = max(0.0, t["linear_solve"] - sym - num - tri)
     strain, rmap = sp["strain_evaluation"]["seconds"], run["return_map"]["seconds"]
     const_rest = max(0.0, t["constitutive_update"] - strain - rmap)

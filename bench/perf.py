@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from .common import (DEFAULT_SCENES, Problem, fit_exponent, median, mesh_overrides, per_iteration, quick,
-                     say, split_of, strip_private, timed_solve, write_json)
+from .common import (DEFAULT_SCENES, Problem, elastic_reference_settings, factorisation_counts, fit_exponent, median,
+                     mesh_overrides, per_iteration, quick, say, split_of, strip_private, timed_solve, write_json)
 
 
 # ----------------------------------------------------------------- (b), (c)
@@ -194,12 +194,13 @@ def default_scenes(repeats=3, scale=1.0) -> dict:
         "newton_iterations": r["plastic"]["newton_iterations_total"],
         "iterations_per_step": r["plastic"]["newton_iterations_accepted_steps"],
         "steps": r["plastic"]["steps_requested"],
-        "lu_numeric_per_factorisation_plastic": r["plastic"]["lu_events"]["MatLUFactorNum"]["seconds"]
-        / max(1, r["plastic"]["lu_events"]["MatLUFactorNum"]["count"]),
-        "lu_numeric_elastic": r["elastic"]["lu_events"]["MatLUFactorNum"]["seconds"],
-        "lu_symbolic_elastic": r["elastic"]["lu_events"]["MatLUFactorSym"]["seconds"],
-        "lu_factorisations_plastic": r["plastic"]["lu_events"]["MatLUFactorNum"]["count"],
-        "lu_symbolic_plastic": r["plastic"]["lu_events"]["MatLUFactorSym"]["count"],
+        # (LU and LDLT together: a symmetric tangent is factorised by PETSc's Cholesky events)
+        "lu_numeric_per_factorisation_plastic": r["plastic_split"]["LU numeric"]
+        / max(1, factorisation_counts(r["plastic"]["lu_events"])["numeric"]),
+        "lu_numeric_elastic": r["elastic_split"]["LU numeric"],
+        "lu_symbolic_elastic": r["elastic_split"]["LU symbolic"],
+        "lu_factorisations_plastic": factorisation_counts(r["plastic"]["lu_events"])["numeric"],
+        "lu_symbolic_plastic": factorisation_counts(r["plastic"]["lu_events"])["symbolic"],
     } for s, r in runs.items()}})
     return runs
 
@@ -249,7 +250,7 @@ def scaling(targets, scenes=DEFAULT_SCENES, elastic_repeats=3, plastic_repeats=1
             r = plastic_vs_elastic(scene, ov, repeats=elastic_repeats, plastic_repeats=n_plastic, problem=pr)
             p = r["plastic"]
             it = max(1, p["newton_iterations_total"])
-            nf = max(1, p["lu_events"]["MatLUFactorNum"]["count"])
+            nf = max(1, factorisation_counts(p["lu_events"])["numeric"])
             levels.append({
                 "scale": scale, "overrides": ov, "cells": pr.cells, "dofs": p["mesh"]["dofs"],
                 "quadrature_points": p["mesh"]["quadrature_points"], "mesh_seconds": mesh_s,
@@ -258,9 +259,9 @@ def scaling(targets, scenes=DEFAULT_SCENES, elastic_repeats=3, plastic_repeats=1
                 "newton_iterations": p["newton_iterations_total"],
                 "iterations_per_step": p["newton_iterations_accepted_steps"],
                 "plastic_per_iteration_seconds": p["seconds"] / it,
-                "lu_numeric_per_factorisation": p["lu_events"]["MatLUFactorNum"]["seconds"] / nf,
-                "elastic_lu_symbolic": r["elastic"]["lu_events"]["MatLUFactorSym"]["seconds"],
-                "elastic_lu_numeric": r["elastic"]["lu_events"]["MatLUFactorNum"]["seconds"],
+                "lu_numeric_per_factorisation": r["plastic_split"]["LU numeric"] / nf,
+                "elastic_lu_symbolic": r["elastic_split"]["LU symbolic"],
+                "elastic_lu_numeric": r["elastic_split"]["LU numeric"],
                 "return_map_per_call": p["return_map"]["seconds"] / max(1, p["return_map"]["calls"]),
                 "assembly_per_iteration": p["timings"]["assembly"] / it,
                 "plastic_split": r["plastic_split"], "plastic_fraction_final":
@@ -296,7 +297,7 @@ def linear_solvers(scales, scenes=DEFAULT_SCENES, repeats=3) -> dict:
             el = {"mumps": [], "gmres-gamg": []}
             for _ in range(repeats):
                 for kind in el:
-                    st = copy.deepcopy(pr.problem.newton)
+                    st = elastic_reference_settings(pr)   # (no BLR compression)
                     st.linear_solver = kind
                     el[kind].append(timed_solve(pr, elastic_only=True, settings=st)["seconds"])
             row["elastic_seconds"] = {k: median(v) for k, v in el.items()}

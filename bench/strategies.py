@@ -9,8 +9,9 @@ load of a shared machine cancels). Counted per solve: Newton iterations of every
 of every level for mesh sequencing), numeric factorisations (PETSc events MatLUFactorNum
 and MatCholFctrNum), line-search trials that took alpha < 1, and the relative difference
 of the final displacement from today's configuration's (the "same answer" check: a
-strategy is kept only when it is faster than the configuration it adds to, ``BASE``, and
-this is below ``SAME_ANSWER``).
+strategy is kept only when it is faster than the configuration it adds to, ``BASE``, by more
+than the timing noise of the level, :func:`noise_margin`, and this is below ``SAME_ANSWER``;
+:func:`choose_default` states the rule for the default).
 
 Per solve the finest level's history is kept: each Newton iteration's accepted step length
 and the state of its Jacobian (``ElastoplasticSolver.jacobian_states``: points whose return
@@ -33,7 +34,7 @@ import time
 import numpy as np
 from petsc4py import PETSc
 
-from .common import Problem, fit_exponent, median, mesh_overrides, quick, say, write_json
+from .common import Problem, elastic_reference_settings, fit_exponent, median, mesh_overrides, quick, say, write_json
 from .perf import scale_for_cells
 from .targets import strategy_targets
 
@@ -123,7 +124,7 @@ def _settings(pr: Problem, config: dict):
 
 
 def _elastic_seconds(pr: Problem) -> float:
-    s = pr.solver(elastic_only=True, settings=_settings(pr, {}))
+    s = pr.solver(elastic_only=True, settings=elastic_reference_settings(pr))
     s.solve(1)
     seconds = s.timings.total
     s.linear.destroy()
@@ -142,7 +143,9 @@ def _record(solvers, seconds, factorisations, converged, failure) -> dict:
             # per Newton iteration of the finest level: the accepted step length and what the
             # state of its Jacobian was (points changed since the previous one, points at the apex)
             "history": {"alphas": [float(a) for a in finest.line_search_steps],
-                        "jacobian_states": list(finest.jacobian_states)},
+                        "jacobian_states": list(finest.jacobian_states),
+                        # ||R|| before each Newton iteration and at the end, per load step
+                        "residual_norms": [[float(n) for n in r.residual_norms] for r in finest.steps]},
             # the solve's time split (ElastoplasticSolver.timings, summed over the levels)
             "timings": {k: float(sum(s.timings.as_dict()[k] for s in solvers))
                         for k in ("assembly", "linear_solve", "constitutive_update", "total")}}
@@ -256,9 +259,30 @@ def _level(scene, extra, cells, configs) -> dict:
             "elastic_seconds": elastic, "configs": results}
 
 
+def noise_margin(level: dict) -> float:
+    """The timing noise of a level: the largest relative difference between consecutive
+    elastic solves of its sequence (the same solve, repeated around every configuration),
+    |t_i+1 - t_i| / mean(t_i, t_i+1). A cost ratio is uncertain by about this much."""
+    e = level["elastic_seconds"]
+    return max((abs(b - a) / (0.5 * (a + b)) for a, b in zip(e, e[1:])), default=0.0)
+
+
+def compare(cost: float, other: float, margin: float) -> str:
+    """"faster", "slower" or "within noise": ``cost`` against ``other`` with the relative
+    ``margin`` (:func:`noise_margin`)."""
+    if cost < other * (1 - margin):
+        return "faster"
+    if cost > other * (1 + margin):
+        return "slower"
+    return "within noise"
+
+
 def _kept(case: dict) -> dict:
-    """Per configuration: faster than the one it adds to (``BASE``; the base's own base
-    where the base was not run) on every level where both ran, and today's answer."""
+    """Per configuration, against the one it adds to (``BASE``; the base's own base where
+    the base was not run), on every level where both ran: "faster" when faster beyond the
+    level's noise margin on at least one level and slower beyond it on none, "slower" when
+    slower beyond it on some level, else "within noise"; kept when faster, converged on
+    every level and today's answer (``SAME_ANSWER``)."""
     kept = {}
     for name in CONFIGS:
         if name == "today":
@@ -266,18 +290,55 @@ def _kept(case: dict) -> dict:
         base = BASE[name]
         while base != "today" and not any(base in lv["configs"] for lv in case["levels"]):
             base = BASE[base]
-        pairs = [(lv["configs"][name], lv["configs"][base]) for lv in case["levels"]
+        pairs = [(lv["configs"][name], lv["configs"][base], noise_margin(lv)) for lv in case["levels"]
                  if name in lv["configs"] and base in lv["configs"]]
         runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
         if not pairs:
             continue
+        converged = all(r["converged"] for r in runs)
+        verdicts = [compare(r["cost_in_elastic_solves"], b["cost_in_elastic_solves"], m) for r, b, m in pairs]
+        speed = "slower" if "slower" in verdicts else "faster" if "faster" in verdicts else "within noise"
         # (a configuration that fails on any level, with or without a base there, is not kept)
-        faster = all(r["converged"] for r in runs) and all(
-            r["cost_in_elastic_solves"] < b["cost_in_elastic_solves"] for r, b in pairs)
+        faster = converged and speed == "faster"
         same = all(r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER
                    for r in runs)
-        kept[name] = {"against": base, "faster": faster, "same_answer": same, "kept": faster and same}
+        kept[name] = {"against": base, "faster": faster, "speed": speed if converged else "did not converge",
+                      "margins": [m for *_, m in pairs], "same_answer": same, "kept": faster and same,
+                      "cells": [lv["cells"] for lv in case["levels"] if name in lv["configs"]]}
     return kept
+
+
+def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | None:
+    """The rule for the default: among the configurations that ran on the largest level of
+    the at-repose c = 0 case, converged on every level they ran and gave today's answer
+    (``SAME_ANSWER``), the one with the lowest cost on that level; every configuration
+    within that level's noise margin (:func:`noise_margin`) of it ties with it. Returns
+    {"cells", "margin", "fastest", "tied", "costs", "scene_default", "scene_default_is"}
+    where the last says whether the scenes' default (``study["default"]``) is "the fastest",
+    "within noise of the fastest", "slower than the fastest" or "not eligible"; None
+    without the case."""
+    case = study["cases"].get(case_label)
+    if not case:
+        return None
+    largest = case["levels"][-1]
+    margin = noise_margin(largest)
+
+    def eligible(name):
+        runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
+        return name != "today" and all(r["converged"] for r in runs) and all(
+            r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER for r in runs)
+
+    costs = {n: r["cost_in_elastic_solves"] for n, r in largest["configs"].items() if eligible(n)}
+    if not costs:
+        return {"cells": largest["cells"], "margin": margin, "fastest": None, "tied": [], "costs": {},
+                "scene_default": study["default"], "scene_default_is": "not eligible"}
+    fastest = min(costs, key=costs.get)
+    tied = [n for n, c in costs.items() if n != fastest and compare(c, costs[fastest], margin) == "within noise"]
+    d = study["default"]
+    is_ = ("the fastest" if d == fastest else "within noise of the fastest" if d in tied
+           else "slower than the fastest" if d in costs else "not eligible")
+    return {"cells": largest["cells"], "margin": margin, "fastest": fastest, "tied": tied, "costs": costs,
+            "scene_default": d, "scene_default_is": is_}
 
 
 def study(cases=None) -> dict:
@@ -301,6 +362,7 @@ def study(cases=None) -> dict:
         case["kept"] = _kept(case)
         out["cases"][label] = case
         out["targets"] = strategy_targets(out)
+        out["default_rule"] = choose_default(out)
         write_json("strategies", out)
     for key, t in out["targets"].items():
         if "met" in t:
@@ -329,6 +391,24 @@ def phases(run: dict) -> dict | None:
             "damped_local": sum(a < 1.0 for a in alphas[split:]),
             "largest_change": max((st["changed"] or 0) for st in states),
             "largest_apex": max(st["apex"] for st in states)}
+
+
+def convergence_order(run: dict, local: int) -> dict | None:
+    """The convergence order of the last ``local`` Newton iterations of a solve (its local
+    phase, :func:`phases`), from the residual norms of its finest level's load step with the
+    most iterations: ratios q_k = ||R_k+1|| / ||R_k|| and orders
+    p_k = log(q_k) / log(q_k-1) (p = 2: quadratic; p = 1 with q < 1: linear with ratio q).
+    {"ratios", "orders", "median_ratio", "median_order", "iterations"}; None without
+    residual norms or with fewer than three residuals in the phase."""
+    norms = max((run.get("history") or {}).get("residual_norms") or [[]], key=len)
+    tail = norms[-(local + 1):] if local > 0 else []
+    tail = [n for n in tail if n > 0]
+    if len(tail) < 3:
+        return None
+    q = [b / a for a, b in zip(tail, tail[1:])]
+    p = [float(np.log(b) / np.log(a)) for a, b in zip(q, q[1:]) if 0 < a < 1 and b > 0 and a != 1]
+    return {"ratios": q, "orders": p, "median_ratio": median(q), "median_order": median(p) if p else None,
+            "iterations": len(q)}
 
 
 def median_cost(case: dict, name: str) -> float:
