@@ -400,7 +400,10 @@ def convergence_order(run: dict, local: int) -> dict | None:
     p_k = log(q_k) / log(q_k-1) (p = 2: quadratic; p = 1 with q < 1: linear with ratio q).
     {"ratios", "orders", "median_ratio", "median_order", "iterations"}; None without
     residual norms or with fewer than three residuals in the phase."""
-    norms = max((run.get("history") or {}).get("residual_norms") or [[]], key=len)
+    steps = (run.get("history") or {}).get("residual_norms") or [[]]
+    norms = max(steps, key=len)
+    # (the local phase's iterations in that step: the others' iterations come after it)
+    local = local - sum(max(len(n) - 1, 0) for n in steps if n is not norms)
     tail = norms[-(local + 1):] if local > 0 else []
     tail = [n for n in tail if n > 0]
     if len(tail) < 3:

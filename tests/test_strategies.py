@@ -284,3 +284,90 @@ def test_jacobian_states_record_a_settled_plastic_set_at_convergence():
     assert solver.steps[0].converged and len(states) == solver.steps[0].iterations - 1
     assert states[0]["changed"] is None and all(st["changed"] >= 0 for st in states[1:])
     assert states[-1]["changed"] == 0 and solver.commits[-1]["plastic_points"] > 0
+
+
+def _level(elastic):
+    return {"elastic_seconds": elastic}
+
+
+def test_noise_margin_is_the_largest_relative_step_between_neighbouring_elastic_solves():
+    from bench.strategies import compare, noise_margin
+    # steps 1.0 -> 1.1 (2 * 0.1 / 2.1) and 1.1 -> 1.0 (the same): the margin is 0.1 / 1.05
+    assert noise_margin(_level([1.0, 1.1, 1.0])) == pytest.approx(0.1 / 1.05)
+    assert noise_margin(_level([2.0])) == 0.0
+    assert compare(9.0, 10.0, 0.05) == "faster" and compare(11.0, 10.0, 0.05) == "slower"
+    assert compare(9.8, 10.0, 0.05) == "within noise" and compare(10.4, 10.0, 0.05) == "within noise"
+
+
+def _study(costs_by_level, default):
+    """A study of one at-repose case: levels of {config: cost}, elastic solves 1.0, 1.02."""
+    levels = [{"cells": 1000 * (i + 1), "elastic_seconds": [1.0, 1.02],
+               "configs": {n: {"cost_in_elastic_solves": c, "converged": True, "difference_from_today": 0.0}
+                           for n, c in lv.items()}} for i, lv in enumerate(costs_by_level)]
+    return {"default": default, "cases": {"at repose, c = 0": {"levels": levels}}}
+
+
+def test_the_default_rule_picks_the_cheapest_on_the_largest_level_and_ties_within_noise():
+    from bench.strategies import choose_default
+    # margin 0.02 / 1.01: 10.1 is within noise of 10.0, 12.0 is not
+    st = _study([{"today": 20.0, "a": 9.0, "b": 8.0}, {"today": 30.0, "a": 10.1, "b": 10.0, "c": 12.0}], "a")
+    rule = choose_default(st)
+    assert rule["fastest"] == "b" and rule["tied"] == ["a"] and rule["scene_default_is"] == "within noise of the fastest"
+    st["default"] = "c"
+    assert choose_default(st)["scene_default_is"] == "slower than the fastest"
+    # a configuration that failed on a smaller level is not eligible, however cheap it is later
+    st["cases"]["at repose, c = 0"]["levels"][0]["configs"]["b"]["converged"] = False
+    assert choose_default(st)["fastest"] == "a"
+
+
+def test_kept_needs_a_difference_beyond_the_noise_margin():
+    from bench.strategies import _kept
+    case = _study([{"today": 10.0, "scaled start": 9.9}], "x")["cases"]["at repose, c = 0"]
+    assert _kept(case)["scaled start"]["speed"] == "within noise" and not _kept(case)["scaled start"]["kept"]
+    case["levels"][0]["configs"]["scaled start"]["cost_in_elastic_solves"] = 8.0
+    assert _kept(case)["scaled start"]["kept"]
+    case["levels"][0]["configs"]["scaled start"]["cost_in_elastic_solves"] = 12.0
+    assert _kept(case)["scaled start"]["speed"] == "slower"
+
+
+def test_convergence_order_of_quadratic_and_linear_residual_sequences():
+    from bench.strategies import convergence_order
+    quadratic = [1.0, 1e-1, 1e-2, 1e-4, 1e-8]          # q = 0.1, 0.1, 0.01, 1e-4: p -> 2
+    linear = [1.0, 0.5, 0.25, 0.125, 0.0625]           # q = 0.5 throughout: p = 1
+    q = convergence_order({"history": {"residual_norms": [quadratic]}}, 3)
+    assert q["orders"][-1] == pytest.approx(2.0) and q["iterations"] == 3
+    lin = convergence_order({"history": {"residual_norms": [linear]}}, 4)
+    assert lin["median_order"] == pytest.approx(1.0) and lin["median_ratio"] == pytest.approx(0.5)
+    # later load steps of one iteration each belong to the tail: 2 of the 4 local iterations
+    two = convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 4)
+    assert two["iterations"] == 2 and two["median_ratio"] == pytest.approx(0.5)
+    assert convergence_order({"history": {}}, 3) is None
+
+
+def test_factorisation_counts_include_petsc_cholesky_events():
+    """A symmetric matrix factorised by PETSc's Cholesky is counted as a numeric
+    factorisation (events MatCholFctrSym / MatCholFctrNum), as an LU is."""
+    from petsc4py import PETSc
+
+    from bench.common import _petsc_events, factorisation_counts
+    PETSc.Log.begin()
+    A = PETSc.Mat().createAIJ([3, 3], nnz=3, comm=PETSc.COMM_SELF)
+    for i, row in enumerate([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]):
+        A.setValues(i, [0, 1, 2], row)
+    A.assemble()
+    counts = {}
+    for pc_type in ("cholesky", "lu"):
+        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        ksp.setOperators(A)
+        ksp.setType("preonly")
+        ksp.getPC().setType(pc_type)
+        b, x = A.createVecs()
+        b.set(1.0)
+        before = _petsc_events()
+        ksp.solve(b, x)
+        after = _petsc_events()
+        counts[pc_type] = factorisation_counts({k: {"seconds": after[k][0] - before[k][0],
+                                                    "count": after[k][1] - before[k][1]} for k in after})
+        ksp.destroy()
+    assert counts["cholesky"] == {"numeric": 1, "symbolic": 1}
+    assert counts["lu"] == {"numeric": 1, "symbolic": 1}
