@@ -393,25 +393,34 @@ def phases(run: dict) -> dict | None:
             "largest_apex": max(st["apex"] for st in states)}
 
 
+#: residual norms below this multiple of the first one are round-off (excluded from the order)
+ROUND_OFF = 1e-12
+
+
 def convergence_order(run: dict, local: int) -> dict | None:
     """The convergence order of the last ``local`` Newton iterations of a solve (its local
     phase, :func:`phases`), from the residual norms of its finest level's load step with the
-    most iterations: ratios q_k = ||R_k+1|| / ||R_k|| and orders
-    p_k = log(q_k) / log(q_k-1) (p = 2: quadratic; p = 1 with q < 1: linear with ratio q).
-    {"ratios", "orders", "median_ratio", "median_order", "iterations"}; None without
-    residual norms or with fewer than three residuals in the phase."""
+    most iterations (norms below ``ROUND_OFF`` times that step's first are round-off and
+    left out): the ratios q_k = ||R_k+1|| / ||R_k||, and the order p, the least-squares
+    slope of log ||R_k+1|| against log ||R_k|| over the decreasing pairs
+    (||R_k+1|| ~ C ||R_k||^p: p = 2 quadratic, p = 1 linear with ratio C).
+    {"ratios", "median_ratio", "order", "pairs"}; None without residual norms or with
+    fewer than three usable pairs."""
     steps = (run.get("history") or {}).get("residual_norms") or [[]]
     norms = max(steps, key=len)
     # (the local phase's iterations in that step: the others' iterations come after it)
     local = local - sum(max(len(n) - 1, 0) for n in steps if n is not norms)
-    tail = norms[-(local + 1):] if local > 0 else []
-    tail = [n for n in tail if n > 0]
-    if len(tail) < 3:
+    if local <= 0 or not norms:
         return None
+    floor = ROUND_OFF * norms[0]
+    tail = [n for n in norms[-(local + 1):] if n > floor]
     q = [b / a for a, b in zip(tail, tail[1:])]
-    p = [float(np.log(b) / np.log(a)) for a, b in zip(q, q[1:]) if 0 < a < 1 and b > 0 and a != 1]
-    return {"ratios": q, "orders": p, "median_ratio": median(q), "median_order": median(p) if p else None,
-            "iterations": len(q)}
+    pairs = [(a, b) for a, b in zip(tail, tail[1:]) if b < a]
+    if len(pairs) < 3:
+        return None
+    x, y = np.log([a for a, _ in pairs]), np.log([b for _, b in pairs])
+    order = float(np.polyfit(x, y, 1)[0])
+    return {"ratios": q, "median_ratio": median(q), "order": order, "pairs": len(pairs)}
 
 
 def median_cost(case: dict, name: str) -> float:

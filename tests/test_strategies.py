@@ -331,16 +331,19 @@ def test_kept_needs_a_difference_beyond_the_noise_margin():
 
 
 def test_convergence_order_of_quadratic_and_linear_residual_sequences():
+    """||R_k+1|| = ||R_k||^2 (quadratic: slope 2) and ||R_k+1|| = ||R_k|| / 2 (linear:
+    slope 1, ratio 1/2); a round-off tail (below 1e-12 ||R_0||) is left out."""
     from bench.strategies import convergence_order
-    quadratic = [1.0, 1e-1, 1e-2, 1e-4, 1e-8]          # q = 0.1, 0.1, 0.01, 1e-4: p -> 2
-    linear = [1.0, 0.5, 0.25, 0.125, 0.0625]           # q = 0.5 throughout: p = 1
-    q = convergence_order({"history": {"residual_norms": [quadratic]}}, 3)
-    assert q["orders"][-1] == pytest.approx(2.0) and q["iterations"] == 3
+    quadratic = [0.5, 0.25, 0.0625, 0.0625 ** 2, 0.0625 ** 4, 1e-30]
+    linear = [1.0, 0.5, 0.25, 0.125, 0.0625]
+    q = convergence_order({"history": {"residual_norms": [quadratic]}}, 5)
+    assert q["order"] == pytest.approx(2.0) and q["pairs"] == 4
     lin = convergence_order({"history": {"residual_norms": [linear]}}, 4)
-    assert lin["median_order"] == pytest.approx(1.0) and lin["median_ratio"] == pytest.approx(0.5)
-    # later load steps of one iteration each belong to the tail: 2 of the 4 local iterations
-    two = convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 4)
-    assert two["iterations"] == 2 and two["median_ratio"] == pytest.approx(0.5)
+    assert lin["order"] == pytest.approx(1.0) and lin["median_ratio"] == pytest.approx(0.5)
+    # later load steps of one iteration each belong to the local phase: 3 of its 5 iterations
+    # are in the longest step, too few pairs for an order
+    assert convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 5)["pairs"] == 3
+    assert convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 4) is None
     assert convergence_order({"history": {}}, 3) is None
 
 
