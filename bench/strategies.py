@@ -10,7 +10,7 @@ of every level for mesh sequencing), numeric factorisations (PETSc events MatLUF
 and MatCholFctrNum), line-search trials that took alpha < 1, and the relative difference
 of the final displacement from today's configuration's (the "same answer" check: a
 strategy is kept only when it is faster than the configuration it adds to, ``BASE``, by more
-than the timing noise of the level, :func:`noise_margin`, and this is below ``SAME_ANSWER``;
+than the timing noise of the two runs, :func:`noise_margin`, and this is below ``SAME_ANSWER``;
 :func:`choose_default` states the rule for the default).
 
 Per solve the finest level's history is kept: each Newton iteration's accepted step length
@@ -259,12 +259,15 @@ def _level(scene, extra, cells, configs) -> dict:
             "elastic_seconds": elastic, "configs": results}
 
 
-def noise_margin(level: dict) -> float:
-    """The timing noise of a level: the largest relative difference between consecutive
-    elastic solves of its sequence (the same solve, repeated around every configuration),
-    |t_i+1 - t_i| / mean(t_i, t_i+1). A cost ratio is uncertain by about this much."""
-    e = level["elastic_seconds"]
-    return max((abs(b - a) / (0.5 * (a + b)) for a, b in zip(e, e[1:])), default=0.0)
+def noise_margin(*runs: dict) -> float:
+    """The timing noise of a comparison of ``runs``: for each, the relative difference of
+    its two elastic neighbours (the same elastic solve, measured just before and just after
+    it), |t_after - t_before| / mean; the largest of these. A cost ratio is uncertain by
+    about this much."""
+    def spread(run):
+        a, b = run["elastic_seconds"]
+        return abs(b - a) / (0.5 * (a + b))
+    return max((spread(r) for r in runs), default=0.0)
 
 
 def compare(cost: float, other: float, margin: float) -> str:
@@ -280,7 +283,8 @@ def compare(cost: float, other: float, margin: float) -> str:
 def _kept(case: dict) -> dict:
     """Per configuration, against the one it adds to (``BASE``; the base's own base where
     the base was not run), on every level where both ran: "faster" when faster beyond the
-    level's noise margin on at least one level and slower beyond it on none, "slower" when
+    two runs' noise margin (:func:`noise_margin`) on at least one level and slower beyond
+    it on none, "slower" when
     slower beyond it on some level, else "within noise"; kept when faster, converged on
     every level and today's answer (``SAME_ANSWER``)."""
     kept = {}
@@ -290,8 +294,8 @@ def _kept(case: dict) -> dict:
         base = BASE[name]
         while base != "today" and not any(base in lv["configs"] for lv in case["levels"]):
             base = BASE[base]
-        pairs = [(lv["configs"][name], lv["configs"][base], noise_margin(lv)) for lv in case["levels"]
-                 if name in lv["configs"] and base in lv["configs"]]
+        pairs = [(lv["configs"][name], lv["configs"][base], noise_margin(lv["configs"][name], lv["configs"][base]))
+                 for lv in case["levels"] if name in lv["configs"] and base in lv["configs"]]
         runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
         if not pairs:
             continue
@@ -312,8 +316,8 @@ def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | 
     """The rule for the default: among the configurations that ran on the largest level of
     the at-repose c = 0 case, converged on every level they ran and gave today's answer
     (``SAME_ANSWER``), the one with the lowest cost on that level; every configuration
-    within that level's noise margin (:func:`noise_margin`) of it ties with it. Returns
-    {"cells", "margin", "fastest", "tied", "costs", "scene_default", "scene_default_is"}
+    within the noise margin of the two (:func:`noise_margin`) of it ties with it. Returns
+    {"cells", "margins" (each other configuration's against the fastest), "fastest", "tied", "costs", "scene_default", "scene_default_is"}
     where the last says whether the scenes' default (``study["default"]``) is "the fastest",
     "within noise of the fastest", "slower than the fastest" or "not eligible"; None
     without the case."""
@@ -321,7 +325,6 @@ def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | 
     if not case:
         return None
     largest = case["levels"][-1]
-    margin = noise_margin(largest)
 
     def eligible(name):
         runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
@@ -330,14 +333,16 @@ def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | 
 
     costs = {n: r["cost_in_elastic_solves"] for n, r in largest["configs"].items() if eligible(n)}
     if not costs:
-        return {"cells": largest["cells"], "margin": margin, "fastest": None, "tied": [], "costs": {},
+        return {"cells": largest["cells"], "margins": {}, "fastest": None, "tied": [], "costs": {},
                 "scene_default": study["default"], "scene_default_is": "not eligible"}
     fastest = min(costs, key=costs.get)
-    tied = [n for n, c in costs.items() if n != fastest and compare(c, costs[fastest], margin) == "within noise"]
+    runs = largest["configs"]
+    margins = {n: noise_margin(runs[n], runs[fastest]) for n in costs if n != fastest}
+    tied = [n for n, c in costs.items() if n != fastest and compare(c, costs[fastest], margins[n]) == "within noise"]
     d = study["default"]
     is_ = ("the fastest" if d == fastest else "within noise of the fastest" if d in tied
            else "slower than the fastest" if d in costs else "not eligible")
-    return {"cells": largest["cells"], "margin": margin, "fastest": fastest, "tied": tied, "costs": costs,
+    return {"cells": largest["cells"], "margins": margins, "fastest": fastest, "tied": tied, "costs": costs,
             "scene_default": d, "scene_default_is": is_}
 
 

@@ -286,24 +286,22 @@ def test_jacobian_states_record_a_settled_plastic_set_at_convergence():
     assert states[-1]["changed"] == 0 and solver.commits[-1]["plastic_points"] > 0
 
 
-def _level(elastic):
-    return {"elastic_seconds": elastic}
-
-
-def test_noise_margin_is_the_largest_relative_step_between_neighbouring_elastic_solves():
+def test_noise_margin_is_the_largest_spread_of_the_runs_elastic_neighbours():
     from bench.strategies import compare, noise_margin
-    # steps 1.0 -> 1.1 (2 * 0.1 / 2.1) and 1.1 -> 1.0 (the same): the margin is 0.1 / 1.05
-    assert noise_margin(_level([1.0, 1.1, 1.0])) == pytest.approx(0.1 / 1.05)
-    assert noise_margin(_level([2.0])) == 0.0
+    # neighbours 1.0, 1.1: 0.1 / 1.05; neighbours 2.0, 2.0: 0
+    assert noise_margin({"elastic_seconds": [1.0, 1.1]}, {"elastic_seconds": [2.0, 2.0]}) == pytest.approx(0.1 / 1.05)
+    assert noise_margin({"elastic_seconds": [2.0, 2.0]}) == 0.0
     assert compare(9.0, 10.0, 0.05) == "faster" and compare(11.0, 10.0, 0.05) == "slower"
     assert compare(9.8, 10.0, 0.05) == "within noise" and compare(10.4, 10.0, 0.05) == "within noise"
 
 
 def _study(costs_by_level, default):
-    """A study of one at-repose case: levels of {config: cost}, elastic solves 1.0, 1.02."""
-    levels = [{"cells": 1000 * (i + 1), "elastic_seconds": [1.0, 1.02],
-               "configs": {n: {"cost_in_elastic_solves": c, "converged": True, "difference_from_today": 0.0}
-                           for n, c in lv.items()}} for i, lv in enumerate(costs_by_level)]
+    """A study of one at-repose case: levels of {config: cost}, each run's elastic
+    neighbours 1.0 and 1.02 (noise margin 0.02 / 1.01)."""
+    levels = [{"cells": 1000 * (i + 1),
+               "configs": {n: {"cost_in_elastic_solves": c, "converged": True, "difference_from_today": 0.0,
+                               "elastic_seconds": [1.0, 1.02]} for n, c in lv.items()}}
+              for i, lv in enumerate(costs_by_level)]
     return {"default": default, "cases": {"at repose, c = 0": {"levels": levels}}}
 
 
