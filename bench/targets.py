@@ -4,7 +4,8 @@ Targets (all measured in one process, on one mesh):
 
 1. complete solve cost <= 8 linear elastic solves on the same mesh (``timings.total`` of
    the plastic solve over that of an elastic ``solve(1)``, the elastic solves measured
-   just before and after);
+   just before and after, with MUMPS LU whatever the scene's linear solver:
+   ``common.ELASTIC_REFERENCE``, the unit of the strategy study too);
 2. median Newton iterations per plastic load step <= 5 (accepted steps with at least one
    quadrature point at yield; failed attempts are reported separately);
 3. constitutive update <= 15 % of the solve time (``timings.constitutive_update /
