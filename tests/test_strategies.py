@@ -284,3 +284,91 @@ def test_jacobian_states_record_a_settled_plastic_set_at_convergence():
     assert solver.steps[0].converged and len(states) == solver.steps[0].iterations - 1
     assert states[0]["changed"] is None and all(st["changed"] >= 0 for st in states[1:])
     assert states[-1]["changed"] == 0 and solver.commits[-1]["plastic_points"] > 0
+
+
+def test_noise_margin_is_the_largest_spread_of_the_runs_elastic_neighbours():
+    from bench.strategies import compare, noise_margin
+    # neighbours 1.0, 1.1: 0.1 / 1.05; neighbours 2.0, 2.0: 0
+    assert noise_margin({"elastic_seconds": [1.0, 1.1]}, {"elastic_seconds": [2.0, 2.0]}) == pytest.approx(0.1 / 1.05)
+    assert noise_margin({"elastic_seconds": [2.0, 2.0]}) == 0.0
+    assert compare(9.0, 10.0, 0.05) == "faster" and compare(11.0, 10.0, 0.05) == "slower"
+    assert compare(9.8, 10.0, 0.05) == "within noise" and compare(10.4, 10.0, 0.05) == "within noise"
+
+
+def _study(costs_by_level, default):
+    """A study of one at-repose case: levels of {config: cost}, each run's elastic
+    neighbours 1.0 and 1.02 (noise margin 0.02 / 1.01)."""
+    levels = [{"cells": 1000 * (i + 1),
+               "configs": {n: {"cost_in_elastic_solves": c, "converged": True, "difference_from_today": 0.0,
+                               "elastic_seconds": [1.0, 1.02]} for n, c in lv.items()}}
+              for i, lv in enumerate(costs_by_level)]
+    return {"default": default, "cases": {"at repose, c = 0": {"levels": levels}}}
+
+
+def test_the_default_rule_picks_the_cheapest_on_the_largest_level_and_ties_within_noise():
+    from bench.strategies import choose_default
+    # margin 0.02 / 1.01: 10.1 is within noise of 10.0, 12.0 is not
+    st = _study([{"today": 20.0, "a": 9.0, "b": 8.0}, {"today": 30.0, "a": 10.1, "b": 10.0, "c": 12.0}], "a")
+    rule = choose_default(st)
+    assert rule["fastest"] == "b" and rule["tied"] == ["a"] and rule["scene_default_is"] == "within noise of the fastest"
+    st["default"] = "c"
+    assert choose_default(st)["scene_default_is"] == "slower than the fastest"
+    # a configuration that failed on a smaller level is not eligible, however cheap it is later
+    st["cases"]["at repose, c = 0"]["levels"][0]["configs"]["b"]["converged"] = False
+    assert choose_default(st)["fastest"] == "a"
+
+
+def test_kept_needs_a_difference_beyond_the_noise_margin():
+    from bench.strategies import _kept
+    case = _study([{"today": 10.0, "scaled start": 9.9}], "x")["cases"]["at repose, c = 0"]
+    assert _kept(case)["scaled start"]["speed"] == "within noise" and not _kept(case)["scaled start"]["kept"]
+    case["levels"][0]["configs"]["scaled start"]["cost_in_elastic_solves"] = 8.0
+    assert _kept(case)["scaled start"]["kept"]
+    case["levels"][0]["configs"]["scaled start"]["cost_in_elastic_solves"] = 12.0
+    assert _kept(case)["scaled start"]["speed"] == "slower"
+
+
+def test_convergence_order_of_quadratic_and_linear_residual_sequences():
+    """||R_k+1|| = ||R_k||^2 (quadratic: slope 2) and ||R_k+1|| = ||R_k|| / 2 (linear:
+    slope 1, ratio 1/2); a round-off tail (below 1e-12 ||R_0||) is left out."""
+    from bench.strategies import convergence_order
+    quadratic = [0.5, 0.25, 0.0625, 0.0625 ** 2, 0.0625 ** 4, 1e-30]
+    linear = [1.0, 0.5, 0.25, 0.125, 0.0625]
+    q = convergence_order({"history": {"residual_norms": [quadratic]}}, 5)
+    assert q["order"] == pytest.approx(2.0) and q["pairs"] == 4
+    lin = convergence_order({"history": {"residual_norms": [linear]}}, 4)
+    assert lin["order"] == pytest.approx(1.0) and lin["median_ratio"] == pytest.approx(0.5)
+    # later load steps of one iteration each belong to the local phase: 3 of its 5 iterations
+    # are in the longest step, too few pairs for an order
+    assert convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 5)["pairs"] == 3
+    assert convergence_order({"history": {"residual_norms": [linear, [1.0, 0.1], [1.0, 0.1]]}}, 4) is None
+    assert convergence_order({"history": {}}, 3) is None
+
+
+def test_factorisation_counts_include_petsc_cholesky_events():
+    """A symmetric matrix factorised by PETSc's Cholesky is counted as a numeric
+    factorisation (events MatCholFctrSym / MatCholFctrNum), as an LU is."""
+    from petsc4py import PETSc
+
+    from bench.common import _petsc_events, factorisation_counts
+    PETSc.Log.begin()
+    A = PETSc.Mat().createAIJ([3, 3], nnz=3, comm=PETSc.COMM_SELF)
+    for i, row in enumerate([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]):
+        A.setValues(i, [0, 1, 2], row)
+    A.assemble()
+    counts = {}
+    for pc_type in ("cholesky", "lu"):
+        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        ksp.setOperators(A)
+        ksp.setType("preonly")
+        ksp.getPC().setType(pc_type)
+        b, x = A.createVecs()
+        b.set(1.0)
+        before = _petsc_events()
+        ksp.solve(b, x)
+        after = _petsc_events()
+        counts[pc_type] = factorisation_counts({k: {"seconds": after[k][0] - before[k][0],
+                                                    "count": after[k][1] - before[k][1]} for k in after})
+        ksp.destroy()
+    assert counts["cholesky"] == {"numeric": 1, "symbolic": 1}
+    assert counts["lu"] == {"numeric": 1, "symbolic": 1}
