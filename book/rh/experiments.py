@@ -3,8 +3,6 @@ run through ``model.runs.experiments``, ``model.runs.plate``, ``model.runs.probe
 the results cache), and the sensitivity runs, registered in BOOK_RUNS."""
 from __future__ import annotations
 
-import math
-
 from model.runs import sensitivity
 
 from .mode import QUICK_MESH, quick
@@ -60,16 +58,3 @@ def experiment_settings() -> dict:
     settings["plate_refine"] = QUICK_PLATE_REFINE if quick() else PLATE_REFINE
     return settings
 
-
-def half_plane_peak(force: float, radius: float, depth: float) -> float:
-    """The peak body force (units of rho g) of a probe of total ``force`` (rho g H^2 per
-    unit thickness): a Gaussian exp(-|x - x0|^2 / (2 r^2)) centred at normal ``depth`` d
-    below a straight flank and normalised on the half-plane below it,
-    F / (2 pi r^2 Phi(d / r)), Phi the standard normal distribution function. The model
-    normalises on the pile itself (``model.runs.run``, its probe load), which a half-plane
-    approximates where d and r are small against the distances to the apex, toe and base;
-    at d >> r this is the untruncated F / (2 pi r^2), at d = 0 twice that."""
-    if not radius > 0 or depth < 0:
-        raise ValueError("radius must be positive and depth non-negative")
-    inside = 0.5 * (1.0 + math.erf(depth / (radius * math.sqrt(2.0))))
-    return force / (2.0 * math.pi * radius ** 2 * inside)

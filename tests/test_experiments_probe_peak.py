@@ -1,11 +1,12 @@
-"""rh.experiments.half_plane_peak against a direct quadrature of the Gaussian over the
-half-plane below a straight flank (independent of the erf formula) and its two limits."""
+"""model.analysis.critical_force.half_plane_peak against a direct quadrature of the
+Gaussian over the half-plane below a straight flank (independent of the erf formula) and
+its two limits."""
 import math
 
 import numpy as np
 import pytest
 
-from book.rh.experiments import half_plane_peak
+from model.analysis.critical_force import half_plane_peak
 
 
 def quadrature_peak(force, radius, depth, n=2001):
