@@ -372,3 +372,13 @@ def test_factorisation_counts_include_petsc_cholesky_events():
         ksp.destroy()
     assert counts["cholesky"] == {"numeric": 1, "symbolic": 1}
     assert counts["lu"] == {"numeric": 1, "symbolic": 1}
+
+
+def test_reuse_only_for_symmetric_tangents():
+    """mumps-reuse serves psi = phi only; a non-symmetric problem factorises each iteration,
+    and a solver built for psi < phi with the reuse setting uses plain MUMPS LU."""
+    from model.fem.solver import linear_solver_for
+    assert linear_solver_for("mumps-reuse", symmetric=True) == "mumps-reuse"
+    assert linear_solver_for("mumps-reuse", symmetric=False) == "mumps"
+    for kind in ("mumps", "mumps-ldlt", "petsc-lu", "gmres-gamg"):
+        assert linear_solver_for(kind, symmetric=False) == kind

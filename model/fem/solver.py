@@ -59,6 +59,16 @@ __all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSp
            "StepRecord", "UpdateMode", "quadrature_degree_for", "SOFT_FILLER"]
 
 
+def linear_solver_for(kind: str, symmetric: bool) -> str:
+    """The linear solver a problem uses for the scene's ``kind``: "mumps-reuse" (FGMRES on
+    reused, possibly block low-rank, factors) only for a symmetric tangent (psi = phi), the
+    case it was measured on; a non-symmetric one (psi < phi) factorises every iteration
+    ("mumps"), because with reused factors the dilatancy continuation of chapter 7's
+    psi = 0 piles below repose stopped where full factorisations converge. Other kinds
+    are used as named."""
+    return "mumps" if kind == "mumps-reuse" and not symmetric else kind
+
+
 class ElastoplasticSolver:
     """Incremental Mohr-Coulomb solve of a 2D body (plane strain, tension positive).
 
@@ -117,9 +127,10 @@ class ElastoplasticSolver:
                                        degree, self.timings, self.counters)
         # (the tangent is symmetric for associated flow, psi = phi: C, the consistent
         # tangent, the filler, the apex stiffness and the Duvaut-Lions blend all are)
-        self.linear = LinearSolver(self.comm, self.problem.A, self.settings.linear_solver,
+        symmetric = material.dilatancy_deg == material.friction_deg
+        self.linear = LinearSolver(self.comm, self.problem.A, linear_solver_for(self.settings.linear_solver, symmetric),
                                    null_pivots=self.construction, timings=self.timings,
-                                   symmetric=material.dilatancy_deg == material.friction_deg,
+                                   symmetric=symmetric,
                                    reuse=ReuseSettings(max_krylov=self.settings.reuse_max_krylov,
                                                        refactor_after=self.settings.reuse_refactor_after,
                                                        blr_tolerance=self.settings.blr_tolerance))

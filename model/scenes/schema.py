@@ -222,8 +222,8 @@ MEANINGS = {
     "solver.max_iterations": "Newton iterations per load step",
     "solver.max_step_cuts": "step halvings allowed before the solve stops",
     "solver.linear_solver": "linear solver of each Newton iteration: MUMPS LU, MUMPS LDL^T (symmetric tangent: "
-                            "psi = phi only), the last MUMPS factorisation reused as FGMRES preconditioner (LDL^T for "
-                            "psi = phi, else LU), PETSc LU, "
+                            "psi = phi only), the last MUMPS factorisation reused as FGMRES preconditioner (LDL^T; "
+                            "psi = phi only: with psi < phi MUMPS LU each iteration), PETSc LU, "
                             "GMRES with algebraic multigrid",
     "solver.line_search": "line search of the project's Newton loop: backtracking on ||R||, or bisection on the "
                           "sign of R(u + a d) . d (the slope of the convex potential; psi = phi, else backtracking)",
