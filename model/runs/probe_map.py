@@ -99,8 +99,9 @@ def site_plastic_depth(slope_deg: float, scene: str = "surface-probe", friction_
     to the toe (``plastic_extent.plastic_depth``), from the quadrature points of the
     gravity-only run of the map's pile (the same gravity part as the map's runs, so the
     same state). Band: the mesh's surface size (``mesh.surface_size / mesh.refine``, units
-    of H); bins of half that, up to half the pile height. Returns the depth (H), its resolution (the bin), whether the
-    layer reached the deepest bin, the bins and the gravity run."""
+    of H); bins of half that, up to half the pile height. Returns the depth (H), its
+    resolution (the bin), whether the layer reached the deepest bin, the bins and the
+    gravity run."""
     from model.analysis.plastic_extent import plastic_depth
     from model.runs.cache import cached_scene_run
     from model.runs.experiments import gravity_only
