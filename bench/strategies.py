@@ -45,6 +45,8 @@ TODAY = {"line_search": "residual", "linear_solver": "mumps", "homogeneous_scali
 MERIT_REUSE = {"homogeneous_scaling": True, "line_search": "merit", "linear_solver": "mumps-reuse"}
 #: the dropping tolerance of the block low-rank factors (MUMPS CNTL(7))
 BLR_TOLERANCE = 1e-4
+#: the Levenberg-Marquardt factor: mu = LM_SHIFT ||R|| / ||F_ext|| (solver.jacobian_shift)
+LM_SHIFT = 1e-2
 CONFIGS = {
     "today": {},
     "scaled start": {"homogeneous_scaling": True},
@@ -64,6 +66,12 @@ CONFIGS = {
                                                       "reuse_refactor_after": 20, "reuse_max_krylov": 30},
     # block low-rank MUMPS factors (ICNTL(35) = 1, dropping CNTL(7))
     "merit + reuse + apex + BLR": {**MERIT_REUSE, "apex_tangent": "always", "blr_tolerance": BLR_TOLERANCE},
+    # the default with Armijo's test on the potential Pi itself instead of the bisection on its slope
+    "energy + reuse + apex + BLR": {**MERIT_REUSE, "line_search": "energy", "apex_tangent": "always",
+                                    "blr_tolerance": BLR_TOLERANCE},
+    # the default with Levenberg-Marquardt: J + mu K_e, mu = LM_SHIFT ||R|| / ||F_ext||
+    "default + Levenberg-Marquardt": {**MERIT_REUSE, "apex_tangent": "always", "blr_tolerance": BLR_TOLERANCE,
+                                      "jacobian_shift": LM_SHIFT},
     # PETSc SNES, FGMRES with the LU of a lagged Jacobian (snes_lag_preconditioner), Eisenstat-Walker
     "SNES + lagged LU": {"homogeneous_scaling": True, "line_search": "merit", "nonlinear_solver": "snes",
                          "linear_solver": "mumps",
@@ -81,10 +89,14 @@ BASE = {"scaled start": "today", "scaled start + merit line search": "scaled sta
         "merit + reuse + apex on failure": "scaled start + merit + reuse",
         "merit + reuse + apex + elastic preconditioner": "merit + reuse + apex tangent",
         "merit + reuse + apex + BLR": "merit + reuse + apex tangent",
-        "SNES + lagged LU": "scaled start"}
+        "SNES + lagged LU": "scaled start",
+        "energy + reuse + apex + BLR": "merit + reuse + apex + BLR",
+        "default + Levenberg-Marquardt": "merit + reuse + apex + BLR"}
 #: a kept strategy's final displacement differs from today's by at most this (relative, l2)
 SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1
+#: eigenvalues of K_t v = lambda K_e v nearest 0 recorded for the default's converged state
+SOFT_MODES = 4
 #: the configurations that lost to the one they add to on every level measured (book chapter 9),
 #: measured in the full run only, on the smallest level
 FULL_ONLY = ("merit + reuse + apex + elastic preconditioner", "SNES + lagged LU")
@@ -94,7 +106,7 @@ CASES = {
     "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT, "scaled start + merit + reuse"],
                             ([20000], [1200])),
     "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit + reuse"],
-                            ([20000], [1200])),
+                            ([5000, 20000, 80000], [1200, 2500, 5000])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT,
                                                                             "scaled start + merit + reuse"],
                               ([5000], [1200])),
@@ -151,8 +163,10 @@ def _record(solvers, seconds, factorisations, converged, failure) -> dict:
                         for k in ("assembly", "linear_solve", "constitutive_update", "total")}}
 
 
-def plain_solve(pr: Problem, config: dict) -> tuple[dict, np.ndarray]:
-    """The scene's ramp with ``config``: (record, final displacement)."""
+def plain_solve(pr: Problem, config: dict, spectrum: bool = False) -> tuple[dict, np.ndarray]:
+    """The scene's ramp with ``config``: (record, final displacement). ``spectrum``: the
+    record also has the converged state's ``soft_modes`` (``model.fem.spectrum``; computed
+    after the timed solve and its factorisation count)."""
     from model.fem.solver import SolveFailed
     s = pr.solver(settings=_settings(pr, config))
     before = _factorisations()
@@ -162,6 +176,11 @@ def plain_solve(pr: Problem, config: dict) -> tuple[dict, np.ndarray]:
     except SolveFailed as exc:
         converged, failure = False, str(exc)
     out = _record([s], s.timings.total, _factorisations() - before, converged, failure)
+    if spectrum and converged and s.material.dilatancy_deg == s.material.friction_deg:
+        from model.fem.spectrum import softest_modes
+        t0 = time.perf_counter()
+        out["soft_modes"] = softest_modes(s, SOFT_MODES).as_dict()
+        out["soft_modes"]["seconds"] = time.perf_counter() - t0
     u = s.u.x.array.copy()
     s.linear.destroy()
     return out, u
@@ -243,7 +262,7 @@ def _level(scene, extra, cells, configs) -> dict:
                           for k in range(SEQUENCING_LEVELS, 0, -1)]
             run, u = sequenced_solve(pr, config, coarse)
         else:
-            run, u = plain_solve(pr, config)
+            run, u = plain_solve(pr, config, spectrum=name == DEFAULT)
         elastic.append(_elastic_seconds(pr))
         run["elastic_seconds"] = elastic[-2:]
         run["cost_in_elastic_solves"] = run["seconds"] / (0.5 * sum(elastic[-2:]))

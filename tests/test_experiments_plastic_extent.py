@@ -56,6 +56,17 @@ def test_classify_segments_names_toe_plastic_elastic_and_mixed():
     assert kinds == {4: "elastic", 5: "elastic", 6: "plastic", 7: "toe"}
 
 
+def test_depth_below_flank_is_zero_on_the_flank_and_the_normal_distance_below_it():
+    theta = 30.0
+    cot = 1.0 / math.tan(math.radians(theta))
+    assert pe.depth_below_flank(0.0, 1.0, theta) == pytest.approx(0.0, abs=1e-15)     # apex
+    assert pe.depth_below_flank(cot, 0.0, theta) == pytest.approx(0.0, abs=1e-15)     # toe
+    assert pe.depth_below_flank(0.0, 0.0, theta) == pytest.approx(math.cos(math.radians(theta)))
+    # a point 0.1 along the inward normal -(sin, cos) from the flank's midpoint
+    x, y = 0.5 * cot - 0.1 * 0.5, 0.5 - 0.1 * math.cos(math.radians(theta))
+    assert pe.depth_below_flank(x, y, theta) == pytest.approx(0.1, rel=1e-12)
+
+
 def test_column_weight_is_the_area_under_the_surface():
     theta = 30.0
     cot = 1.0 / math.tan(math.radians(theta))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from model.fem import compat as fc
-from model.fem.line_search import merit_bisection, residual_backtracking
+from model.fem.line_search import energy_armijo, merit_bisection, residual_backtracking
 from model.fem.sequencing import interpolate_by_points, scaled_start
 
 K = np.array([[4.0, 1.0], [1.0, 3.0]])
@@ -61,6 +61,68 @@ def test_merit_falls_back_to_residual_backtracking_without_descent():
     b = residual_backtracking(quadratic_trial(u0, d, log_backtrack), float(np.linalg.norm(r0)), max_halvings=3)
     assert log_merit == log_backtrack == [1.0, 0.5, 0.25, 0.125]
     assert a == b
+
+
+def energy_trial(u0, d, log):
+    """trial(alpha) for energy_armijo on Pi(u) = u.K u / 2 - F.u: (||R||, divergence), the
+    divergence Pi(u0 + a d) - Pi(u0) - a R(u0).d = a^2 d.K d / 2 in closed form."""
+    def trial(alpha):
+        log.append(alpha)
+        r = K @ (u0 + alpha * d) - F
+        return float(np.linalg.norm(r)), 0.5 * alpha ** 2 * float(d @ K @ d)
+    return trial
+
+
+def test_energy_armijo_takes_the_newton_step_of_a_quadratic():
+    u0 = np.array([2.0, -1.0])
+    d = newton_direction(u0)
+    r0 = K @ u0 - F
+    log = []
+    result = energy_armijo(energy_trial(u0, d, log), float(np.linalg.norm(r0)), float(r0 @ d))
+    assert log == [1.0] and result.alpha == 1.0 and result.norm < 1e-12
+
+
+def test_energy_armijo_interpolates_back_from_a_step_that_raises_the_potential():
+    """d = 3 times the Newton step: Pi(u0 + d) - Pi(u0) = 3 R.d_N + 4.5 d_N.K d_N = 1.5 d_N.K d_N > 0
+    (R.d_N = -d_N.K d_N), so the full step is refused; the quadratic model's minimiser is
+    alpha = 1/3, inside the safeguard [0.1, 0.5], and it is the line minimum (accepted)."""
+    u0 = np.array([2.0, -1.0])
+    d = 3.0 * newton_direction(u0)
+    r0 = K @ u0 - F
+    log = []
+    result = energy_armijo(energy_trial(u0, d, log), float(np.linalg.norm(r0)), float(r0 @ d))
+    assert log[0] == 1.0 and len(log) == 2
+    assert result.alpha == pytest.approx(1.0 / 3.0, rel=1e-12) and result.norm < 1e-12
+
+
+def test_potential_divergence_is_the_potential_of_the_return_map():
+    """d/da D(eps0, eps0 + a de) = (sigma(eps0 + a de) - sigma0) : de, by central differences,
+    with the project's return map (points elastic, on a face and at the apex), and D >= 0;
+    for an elastic pair D = de.C de / 2 exactly."""
+    from model.constitutive.material import MohrCoulomb
+    from model.fem.update import WORK_WEIGHTS, potential_divergence
+    m = MohrCoulomb(E=1.0, nu=0.3, cohesion=0.0, friction_deg=30.0, dilatancy_deg=30.0)
+    C, S = m.elastic_stiffness(), m.elastic_compliance()
+    rng = np.random.default_rng(7)
+    e0, de = rng.normal(size=(2, 500, 4)) * 1e-3
+    e0[:, 2] = de[:, 2] = 0.0
+
+    def state(e):
+        x = e @ C.T
+        return x, m.return_map(x, tangent=False).stress
+    x0, p0 = state(e0)
+    types = set(m.return_map(x0, tangent=False).return_type.tolist())
+    assert len(types) >= 3   # elastic, plastic and apex points in the sample
+    h = 1e-7
+    for a in (0.3, 1.0):
+        d = [potential_divergence(x0, p0, *state(e0 + b * de), S) for b in (a - h, a, a + h)]
+        exact = np.sum((state(e0 + a * de)[1] - p0) * WORK_WEIGHTS * de, axis=1)
+        assert np.max(np.abs((d[2] - d[0]) / (2 * h) - exact)) <= 1e-6 * np.max(np.abs(exact))
+        assert d[1].min() >= -1e-18
+    xs = np.array([[-1.0, -1.0, -1.0, 0.0]]) * 1e-3   # hydrostatic compression: elastic
+    hs = np.array([[1e-5, -2e-5, 0.0, 3e-5]])
+    expected = 0.5 * float(np.sum(hs * WORK_WEIGHTS * (hs @ C.T)))
+    assert potential_divergence(xs, xs, *state(xs @ S.T + hs), S)[0] == pytest.approx(expected, rel=1e-12)
 
 
 def test_residual_backtracking_halves_until_the_residual_falls():
@@ -175,6 +237,8 @@ STRATEGIES = {
                                            "line_search": "merit"},
     "elastic preconditioner": {"linear_solver": "mumps-reuse", "reuse_refactor_after": 20, "reuse_max_krylov": 30},
     "block low-rank reuse": {"linear_solver": "mumps-reuse", "blr_tolerance": 1e-6},
+    "energy line search": {"line_search": "energy"},
+    "Levenberg-Marquardt": {"jacobian_shift": 1e-2},
 }
 
 

@@ -112,6 +112,14 @@ def column_weight(lo: float, hi: float, slope_deg: float, height: float = 1.0) -
     return primitive(hi) - primitive(lo)
 
 
+def depth_below_flank(x: float, y: float, slope_deg: float, height: float = 1.0) -> float:
+    """Normal distance of (x, y) (FE frame, x >= 0) below the right flank of the pile, the
+    line from the apex (0, H) to the toe (H cot theta, 0): H cos theta - x sin theta -
+    y cos theta (negative above it)."""
+    theta = math.radians(slope_deg)
+    return height * math.cos(theta) - x * math.sin(theta) - y * math.cos(theta)
+
+
 def plastic_depth(x, plastic, origin, normal, band: float, step: float, max_depth: float,
                   share: float = PLASTIC_SHARE) -> dict:
     """The depth of the plastic layer along the line origin + d n (d >= 0, n = ``normal``

@@ -92,6 +92,34 @@ def merit_bisection(trial: Trial, norm_before: float, slope_before: float, max_b
     return SearchResult(best[0], norm, trials)
 
 
+def energy_armijo(trial: Trial, norm_before: float, slope_before: float, max_halvings: int = 8) -> SearchResult:
+    """Armijo's test on the potential itself: the first alpha of 1, then safeguarded
+    quadratic-interpolation steps (each in [alpha / 10, alpha / 2]) with
+
+        Pi(u + alpha d) - Pi(u) <= ARMIJO alpha phi(0),     phi(0) = R(u) . d < 0.
+
+    ``trial(alpha)`` returns (||R||, Pi(u + alpha d) - Pi(u) - alpha phi(0)), the divergence
+    of the convex potential (>= 0; ``update.potential_divergence``). Unlike the bisection on
+    the sign of phi, a full step that passes the line minimum is accepted whenever it lowers
+    Pi enough, which keeps Newton's full steps (and its local rate) across the yield
+    surface's kinks. A direction that is not a descent direction falls back to
+    :func:`residual_backtracking`."""
+    if not (_finite(slope_before) and slope_before < 0.0):
+        return residual_backtracking(lambda a: (trial(a)[0], None), norm_before, max_halvings)
+    alpha = 1.0
+    for k in range(max_halvings + 1):
+        norm, divergence = trial(alpha)
+        change = divergence + alpha * slope_before
+        if _finite(norm, change) and (change <= ARMIJO * alpha * slope_before
+                                      or norm <= (1.0 - ARMIJO * alpha) * norm_before and change <= 0.0):
+            return SearchResult(alpha, norm, k + 1)
+        if k < max_halvings:
+            # (the minimiser of alpha phi(0) + divergence (a / alpha)^2, the divergence taken quadratic)
+            guess = -slope_before * alpha ** 2 / (2.0 * divergence) if _finite(divergence) and divergence > 0 else 0.0
+            alpha = min(max(guess, 0.1 * alpha), 0.5 * alpha)
+    return SearchResult(alpha, norm, max_halvings + 1)
+
+
 def _system_trial(system, mode):
     """trial(alpha) on a Newton system (``newton.NonlinearSystem`` with the residual
     vector ``b`` and the direction ``du``): u moved to u0 + alpha du, stress only."""
@@ -104,6 +132,23 @@ def _system_trial(system, mode):
         norm = system.assemble_residual()
         return norm, system.b.dot(system.du)
     return trial
+
+
+def energy_line_search(system, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
+    """:func:`energy_armijo` on a Newton system: (new ||R||, alpha). Called right after the
+    linear solve, when ``b`` holds -R(u) (so phi(0) = -b . du)."""
+    slope_before = -system.b.dot(system.du)
+    start = system.potential_point()
+    taken = [0.0]
+
+    def trial(alpha):
+        system.step(alpha - taken[0])
+        taken[0] = alpha
+        system.update(mode, tangent=False)
+        norm = system.assemble_residual()
+        return norm, system.potential_change(start)
+    result = energy_armijo(trial, norm_before, slope_before, max_halvings)
+    return result.norm, result.alpha
 
 
 def residual_line_search(system, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:

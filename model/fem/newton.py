@@ -20,7 +20,7 @@ import dataclasses
 import math
 from typing import Protocol
 
-from model.fem.line_search import merit_line_search, residual_line_search
+from model.fem.line_search import energy_line_search, merit_line_search, residual_line_search
 from model.fem.timing import timed
 
 
@@ -107,6 +107,9 @@ class NewtonSettings:
     reuse_refactor_after: int = 5
     reuse_max_krylov: int = 10
     blr_tolerance: float = 0.0
+    # Levenberg-Marquardt: the Jacobian is J + mu K_e with mu = jacobian_shift ||R|| / ||F_ext||
+    # (0: Newton); the residual is exact, so the answer is unchanged
+    jacobian_shift: float = 0.0
     # "newton": the project's loop (newton()); "snes": PETSc SNES with the same residual,
     # Jacobian, line search and convergence test (model/fem/snes.py), plus petsc_options
     nonlinear_solver: str = "newton"
@@ -181,8 +184,15 @@ def merit_line_search_timed(system: NonlinearSystem, mode, norm_before: float, m
         return merit_line_search(system, mode, norm_before, max_halvings)
 
 
+def energy_line_search_timed(system: NonlinearSystem, mode, norm_before: float, max_halvings: int) -> tuple[float, float]:
+    """``line_search.energy_line_search`` (Armijo on the potential), timed as "line_search"."""
+    with timed("line_search"):
+        return energy_line_search(system, mode, norm_before, max_halvings)
+
+
 #: the line searches by scene name (``solver.line_search``)
-LINE_SEARCHES = {"residual": backtracking_line_search, "merit": merit_line_search_timed}
+LINE_SEARCHES = {"residual": backtracking_line_search, "merit": merit_line_search_timed,
+                 "energy": energy_line_search_timed}
 
 
 def newton(system: NonlinearSystem, load: str, load_factor: float, mode, settings: NewtonSettings, *,
@@ -207,6 +217,8 @@ def newton(system: NonlinearSystem, load: str, load_factor: float, mode, setting
         stop = stop_reason(norm, norms, iteration, reference, settings.atol, rtol, max_iterations, stall)
         if stop is not None:
             return NewtonResult(stop == "converged", iteration, norms, stop)
+        if settings.jacobian_shift:
+            system.jacobian_shift = settings.jacobian_shift * norm / reference
         system.assemble_jacobian()
         solved = system.solve_linear()
         if not solved and settings.apex_tangent == "on-failure" and not mode.apex_jacobian_stiffness:

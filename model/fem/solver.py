@@ -34,6 +34,7 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+from petsc4py import PETSc
 from mpi4py import MPI
 
 from model.constitutive.material import APEX, MohrCoulomb
@@ -52,7 +53,8 @@ from model.fem.snes import SnesNewton
 from model.fem.state import MaterialState, TrialState
 from model.fem.stepping import SolveFailed, StepRecord
 from model.fem.timing import Counters, Timings, timed
-from model.fem.update import UpdateMode, partly_placed, plastic_stress, plastic_tangent, trial_stress
+from model.fem.update import (UpdateMode, partly_placed, plastic_stress, plastic_tangent, potential_divergence,
+                              trial_stress)
 
 __all__ = ["ElastoplasticSolver", "NewtonSettings", "NewtonResult", "DirichletSpec", "ProbeLoad",
            "PrescribedDisplacement", "SolveFailed",
@@ -117,6 +119,10 @@ class ElastoplasticSolver:
         self.u = fc.new_function(self.V, "displacement")
         self.fields = QuadratureFields(domain, self.u, degree)
         self.stiffness = material.elastic_stiffness()
+        self.compliance = material.elastic_compliance()
+        self._owned_weights = None   # integration weights of the owned points (potential_change)
+        self.jacobian_shift = 0.0    # mu: the Jacobian is J + mu K_e (Levenberg-Marquardt; the residual is exact)
+        self._elastic_jacobian = None
         self.state_n = MaterialState.unloaded(self.fields.shape, self.stiffness, placed=not self.construction)
         self.u_saved = self.u.x.array.copy()     # displacement of the converged state
         self.trial = TrialState.converged(self.state_n)
@@ -274,6 +280,28 @@ class ElastoplasticSolver:
         self.complete_tangent()
         self._record_jacobian_state()
         self.problem.assemble_jacobian()
+        if self.jacobian_shift:
+            self.problem.A.axpy(self.jacobian_shift, self.elastic_matrix(),
+                                structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+
+    def elastic_matrix(self):
+        """K_e (the tangent C at every point; identity rows at the supports), assembled
+        once; ``A`` is left holding the Jacobian of the current state."""
+        if self._elastic_jacobian is None:
+            self.complete_tangent()
+            self.fields.scatter(tangent=np.broadcast_to(self.stiffness, self.fields.shape + (4, 4)))
+            self.problem.assemble_jacobian()
+            self._elastic_jacobian = self.problem.A.copy()
+            self.fields.scatter(tangent=self.trial.tangent)
+            self.problem.assemble_jacobian()
+        return self._elastic_jacobian
+
+    def assembled_tangent(self):
+        """``A`` assembled from the current state's tangent (no Levenberg-Marquardt shift,
+        not recorded in ``jacobian_states``): the matrix ``model.fem.spectrum`` reads."""
+        self.complete_tangent()
+        self.problem.assemble_jacobian()
+        return self.problem.A
 
     def _record_jacobian_state(self) -> None:
         result = self.trial.result
@@ -292,6 +320,37 @@ class ElastoplasticSolver:
         self.problem.b.scale(-1.0)
         self.counters.linear_solves += 1
         return self.linear.solve(self.problem.A, self.problem.b, self.problem.du)
+
+    def potential_point(self):
+        """The current iterate's trial stress x, its projection P(x) on the yield cone and
+        the plastic share g of the incremental potential (``update.potential_divergence``),
+        over the owned points, or None where the update derives from no potential (elastic
+        or partly placed problems, psi < phi)."""
+        trial = self.trial
+        mode = trial.mode or self.mode()
+        if (self.elastic_only or self.construction
+                or mode.material.dilatancy_deg != mode.material.friction_deg):
+            return None
+        n_owned = fc.num_owned_cells(self.domain)
+        x = trial_stress(self.state_n.stress, trial.strain, self.state_n.strain, self.stiffness)[:n_owned]
+        if trial.result is None:   # (the converged state itself: its stress is on or inside the cone)
+            returned = mode.material.return_map(x.reshape(-1, 4), tangent=False).stress.reshape(x.shape)
+        else:
+            returned = trial.result.stress.reshape(self.fields.shape + (4,))[:n_owned]
+        beta = mode.viscous_ratio
+        return x, returned, 1.0 if beta is None else beta / (1.0 + beta)
+
+    def potential_change(self, start) -> float:
+        """Pi(u) - Pi(u0) - R(u0) . (u - u0) for the iterate u0 of ``start``
+        (:meth:`potential_point`), u the current one: the integral of
+        ``update.potential_divergence`` with the forms' quadrature (owned cells, summed over
+        ranks). The external load is fixed, so it cancels."""
+        x0, p0, share = start
+        x1, p1, _ = self.potential_point()
+        if self._owned_weights is None:
+            self._owned_weights = self.fields.weights(self.cells[:fc.num_owned_cells(self.domain)])
+        local = float(np.sum(self._owned_weights * potential_divergence(x0, p0, x1, p1, self.compliance, share)))
+        return self.comm.allreduce(local, op=MPI.SUM)
 
     def step(self, alpha: float) -> None:
         """u += alpha du (ghosts updated)."""
@@ -331,8 +390,8 @@ class ElastoplasticSolver:
         backtracking on ||R|| otherwise."""
         s = settings or self.settings
         associated = self.material.dilatancy_deg == self.material.friction_deg
-        if s.line_search == "merit" and associated and not self.elastic_only:
-            return LINE_SEARCHES["merit"]
+        if s.line_search in ("merit", "energy") and associated and not self.elastic_only:
+            return LINE_SEARCHES[s.line_search]
         return backtracking_line_search
 
     def viscous_continuation(self, load_factor: float, load: str = "main",

@@ -76,6 +76,31 @@ def plastic_tangent(mode: UpdateMode, result: ReturnResult, shape: tuple, stiffn
     return tangent
 
 
+#: the work weights of the 4-vectors: sigma : eps = s . (WORK_WEIGHTS * e) with tensor shear e
+WORK_WEIGHTS = np.array([1.0, 1.0, 1.0, 2.0])
+
+
+def potential_divergence(trial0, returned0, trial1, returned1, compliance, plastic_share: float = 1.0) -> np.ndarray:
+    """Bregman divergence of the incremental potential W between two iterates, per point.
+
+    For associated flow the return map is the closest-point projection P onto the yield
+    cone in the energy metric <a, b> = a : C^-1 : b, so the update sigma = dW/d eps derives
+    from W(x) = 1/2 <x, x> - g/2 <q, q>, with x = sigma_trial, q = x - P(x) and g the
+    ``plastic_share`` (1 inviscid; beta / (1 + beta) for Duvaut-Lions). With h = x1 - x0,
+    dq = q1 - q0 and dP = P1 - P0,
+
+        W(x1) - W(x0) - sigma0 : (eps1 - eps0) = 1/2 <h, h> - g/2 <dq, dq> + g <q0, dP>,
+
+    which is written in differences only (no cancellation of two large energies) and is
+    >= 0 (W is convex). Arrays (..., 4), tension positive; returns (...)."""
+    def inner(a, b):
+        return np.einsum("...i,...i->...", a, (b @ compliance.T) * WORK_WEIGHTS)
+    h = trial1 - trial0
+    q0 = trial0 - returned0
+    dq = (trial1 - returned1) - q0
+    return 0.5 * inner(h, h) - plastic_share * (0.5 * inner(dq, dq) - inner(q0, returned1 - returned0))
+
+
 def partly_placed(material: MohrCoulomb, trial, strain, stress_n, strain_n, placed, stiffness,
                   filler_stiffness: float, elastic_only: bool):
     """Return map at the placed points only, the soft elastic filler elsewhere (s =

@@ -106,6 +106,7 @@ def newton_settings(solver: Solver) -> NewtonSettings:
                           max_step_cuts=solver.max_step_cuts, linear_solver=solver.linear_solver,
                           line_search=solver.line_search, homogeneous_scaling=solver.homogeneous_scaling,
                           apex_tangent=solver.apex_tangent, blr_tolerance=solver.blr_tolerance,
+                          jacobian_shift=solver.jacobian_shift,
                           viscous_continuation=solver.viscous_continuation,
                           dilatancy_continuation=solver.dilatancy_continuation,
                           stall_iterations=solver.stall_iterations,

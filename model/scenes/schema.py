@@ -72,7 +72,7 @@ CONTINUATION_MODES = ("on-failure", "always", "never")
 #: solver.linear_solver and solver.line_search values (model.fem.linear.LINEAR_SOLVERS and
 #: model.fem.newton.LINE_SEARCHES implement them; a test checks that the names agree)
 LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg")
-LINE_SEARCHES = ("residual", "merit")
+LINE_SEARCHES = ("residual", "merit", "energy")
 APEX_TANGENTS = ("never", "on-failure", "always")   # (model.fem.newton.APEX_TANGENTS)
 SCHEMA: dict[str, dict[str, tuple]] = {
     "geometry": {
@@ -106,10 +106,11 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "max_iterations": (int, lambda x: 1 <= x <= 1000, "an integer in [1, 1000]"),
         "max_step_cuts": (int, lambda x: 0 <= x <= 30, "an integer in [0, 30]"),
         "linear_solver": (str, lambda x: x in LINEAR_SOLVERS, "mumps, mumps-ldlt, mumps-reuse, petsc-lu or gmres-gamg"),
-        "line_search": (str, lambda x: x in LINE_SEARCHES, "residual or merit"),
+        "line_search": (str, lambda x: x in LINE_SEARCHES, "residual, merit or energy"),
         "homogeneous_scaling": (bool, None, "true or false"),
         "apex_tangent": (str, lambda x: x in APEX_TANGENTS, "never, on-failure or always"),
         "blr_tolerance": (float, lambda x: 0 <= x < 1, "in [0, 1) (0: full-rank factors)"),
+        "jacobian_shift": (float, lambda x: 0 <= x <= 1e3, "in [0, 1000] (0: Newton)"),
         "viscous_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "dilatancy_continuation": (str, lambda x: x in CONTINUATION_MODES, "on-failure, always or never"),
         "stall_iterations": (int, lambda x: 0 <= x <= 1000, "an integer in [0, 1000]"),
@@ -175,7 +176,7 @@ DEFAULTS = {
     "loading": {"steps": 5, "unit_weight": 1.0},
     "solver": {"degree": 2, "rtol": 1e-10, "atol": 1e-13, "max_iterations": 40, "max_step_cuts": 6,
                "linear_solver": "mumps", "line_search": "residual", "homogeneous_scaling": False,
-               "apex_tangent": "never", "blr_tolerance": 0.0,
+               "apex_tangent": "never", "blr_tolerance": 0.0, "jacobian_shift": 0.0,
                "viscous_continuation": "on-failure",
                "dilatancy_continuation": "on-failure", "stall_iterations": 10,
                "nonlinear_solver": "newton"},
@@ -225,8 +226,11 @@ MEANINGS = {
                             "psi = phi only), the last MUMPS factorisation reused as FGMRES preconditioner (LDL^T; "
                             "psi = phi only: with psi < phi MUMPS LU each iteration), PETSc LU, "
                             "GMRES with algebraic multigrid",
-    "solver.line_search": "line search of the project's Newton loop: backtracking on ||R||, or bisection on the "
-                          "sign of R(u + a d) . d (the slope of the convex potential; psi = phi, else backtracking)",
+    "solver.line_search": "line search of the project's Newton loop: backtracking on ||R||, bisection on the "
+                          "sign of R(u + a d) . d (merit: the slope of the convex potential), or Armijo's test on "
+                          "that potential itself (energy); merit and energy need psi = phi, else backtracking",
+    "solver.jacobian_shift": "Levenberg-Marquardt: Newton's Jacobian is J + mu K_e with mu = this factor times "
+                             "||R|| / ||F_ext|| (K_e the elastic stiffness; 0: Newton); the residual stays exact",
     "solver.homogeneous_scaling": "c = 0 under gravity alone: start each later load step from the converged state "
                                   "scaled to its load factor (exact; no Newton iteration needed)",
     "solver.apex_tangent": "Newton's Jacobian at points returned to the cone's apex, whose exact tangent is 0 "

@@ -1,0 +1,44 @@
+"""The softest modes of the tangent (model/fem/spectrum.py), with known answers.
+
+K_t v = lambda K_e v: with the tangent s C at every point, K_t = s K_e away from the support
+rows (identity in both), so every eigenvalue nearest 0 is s; the solver's matrices are left
+as they were; and at the converged at-repose pile the smallest lambda lies in (0, 1) and is
+below the below-repose pile's (on the same coarse CI mesh)."""
+import numpy as np
+import pytest
+
+from model.fem.spectrum import softest_modes
+from test_strategies import _solve
+
+
+def test_a_uniformly_scaled_tangent_has_that_scale_as_its_eigenvalues():
+    solver, _ = _solve("below-repose", ["loading.steps=1"])
+    scale = 0.25
+    tangent = np.broadcast_to(scale * solver.stiffness, solver.fields.shape + (4, 4)).copy()
+    solver.trial.tangent = tangent
+    solver.fields.scatter(tangent=tangent)
+    modes = softest_modes(solver, 3)
+    np.testing.assert_allclose(modes.eigenvalues, [scale] * 3, rtol=1e-8)
+    assert 0.0 <= modes.peak_angle_deg <= 90.0
+    # the Jacobian the solver holds is that of its state again (s C, not K_e)
+    A = solver.problem.A.copy()
+    solver.problem.assemble_jacobian()
+    A.axpy(-1.0, solver.problem.A)
+    assert A.norm() <= 1e-12 * solver.problem.A.norm()
+
+
+def test_the_pile_at_repose_is_softer_than_below_repose():
+    at_repose, _ = _solve("at-repose", [])
+    below, _ = _solve("below-repose", [])
+    soft_at, soft_below = softest_modes(at_repose, 2), softest_modes(below, 2)
+    assert 0.0 < soft_at.eigenvalues[0] <= soft_at.eigenvalues[1] < 1.0
+    assert soft_at.eigenvalues[0] < soft_below.eigenvalues[0]
+
+
+def test_bad_requests_are_refused():
+    solver, _ = _solve("below-repose", ["loading.steps=1"])
+    with pytest.raises(ValueError, match="count"):
+        softest_modes(solver, 0)
+    non_associated, _ = _solve("below-repose", ["loading.steps=1", "material.dilatancy_deg=20"])
+    with pytest.raises(ValueError, match="non-symmetric"):
+        softest_modes(non_associated, 2)
