@@ -104,7 +104,7 @@ FULL_ONLY = ("merit + reuse + apex + elastic preconditioner", "SNES + lagged LU"
 CASES = {
     "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
     "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT, "scaled start + merit + reuse"],
-                            ([20000], [1200])),
+                            ([5000, 20000, 80000], [1200, 2500, 5000])),
     "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit + reuse"],
                             ([5000, 20000, 80000], [1200, 2500, 5000])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT,
