@@ -97,6 +97,8 @@ SAME_ANSWER = 1e-8
 SEQUENCING_LEVELS = 1
 #: eigenvalues of K_t v = lambda K_e v nearest 0 recorded for the default's converged state
 SOFT_MODES = 4
+#: the flank's surface band (normal depth, H) whose share of each soft mode is recorded
+SOFT_MODE_BAND = 0.05
 #: the configurations that lost to the one they add to on every level measured (book chapter 9),
 #: measured in the full run only, on the smallest level
 FULL_ONLY = ("merit + reuse + apex + elastic preconditioner", "SNES + lagged LU")
@@ -163,10 +165,18 @@ def _record(solvers, seconds, factorisations, converged, failure) -> dict:
                         for k in ("assembly", "linear_solve", "constitutive_update", "total")}}
 
 
+def flank_band(pr: Problem, depth: float = SOFT_MODE_BAND):
+    """The mask of points (N, 2) within normal ``depth`` below the flank of ``pr``'s pile."""
+    from model.analysis.plastic_extent import depth_below_flank
+    spec = pr.problem.mesh_spec
+    return lambda points: depth_below_flank(points[:, 0], points[:, 1], spec.slope_deg, spec.height) <= depth
+
+
 def plain_solve(pr: Problem, config: dict, spectrum: bool = False) -> tuple[dict, np.ndarray]:
     """The scene's ramp with ``config``: (record, final displacement). ``spectrum``: the
-    record also has the converged state's ``soft_modes`` (``model.fem.spectrum``; computed
-    after the timed solve and its factorisation count)."""
+    record also has the converged state's ``soft_modes`` (``model.fem.spectrum``, with the
+    shares in the flank band, :func:`flank_band`; computed after the timed solve and its
+    factorisation count)."""
     from model.fem.solver import SolveFailed
     s = pr.solver(settings=_settings(pr, config))
     before = _factorisations()
@@ -179,7 +189,7 @@ def plain_solve(pr: Problem, config: dict, spectrum: bool = False) -> tuple[dict
     if spectrum and converged and s.material.dilatancy_deg == s.material.friction_deg:
         from model.fem.spectrum import softest_modes
         t0 = time.perf_counter()
-        out["soft_modes"] = softest_modes(s, SOFT_MODES).as_dict()
+        out["soft_modes"] = softest_modes(s, SOFT_MODES, flank_band(pr)).as_dict()
         out["soft_modes"]["seconds"] = time.perf_counter() - t0
     u = s.u.x.array.copy()
     s.linear.destroy()

@@ -65,3 +65,29 @@ def fig_split(study: dict, case: str, names: tuple):
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def fig_soft_modes(study: dict, cases: tuple):
+    """The smallest eigenvalue of K_t v = lambda K_e v at the default's converged state
+    (``soft_modes``, ``model.fem.spectrum``) against cells, log-log, one line per case;
+    the other recorded eigenvalues as small dots."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for case in cases:
+        c = study["cases"].get(case)
+        if not c:
+            continue
+        pts = [(lv["cells"], lv["configs"][study["default"]]["soft_modes"]["eigenvalues"]) for lv in c["levels"]
+               if (lv["configs"].get(study["default"]) or {}).get("soft_modes")]
+        if not pts:
+            continue
+        line, = ax.plot([n for n, _ in pts], [v[0] for _, v in pts], "-o", label=case)
+        for n, v in pts:
+            ax.plot([n] * (len(v) - 1), v[1:], ".", color=line.get_color(), ms=3)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("P2 cells")
+    ax.set_ylabel("smallest eigenvalue of K_t v = λ K_e v")
+    ax.set_title(f"softest modes at the solution ({study['default']})", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

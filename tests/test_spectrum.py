@@ -27,12 +27,29 @@ def test_a_uniformly_scaled_tangent_has_that_scale_as_its_eigenvalues():
     assert A.norm() <= 1e-12 * solver.problem.A.norm()
 
 
+def test_mode_shares_of_known_fields():
+    """_shares of a uniform horizontal field: horizontal share 1, and the share of the
+    half-pile's area (apex (0, H), toe (H cot theta, 0)) below y = H / 2 is 3/4; of a
+    uniform vertical field: horizontal share 0."""
+    from model.fem.spectrum import _shares
+    solver, _ = _solve("below-repose", ["loading.steps=1"])
+    vector = solver.problem.A.createVecRight()
+    for horizontal in (True, False):
+        values = np.zeros((vector.getLocalSize() // 2, 2))
+        values[:, 0 if horizontal else 1] = 1.0
+        vector.setArray(values.reshape(-1))
+        share, below_half = _shares(solver, vector, lambda p: p[:, 1] < 0.5)
+        assert share == pytest.approx(1.0 if horizontal else 0.0, abs=1e-12)
+        assert below_half == pytest.approx(0.75, abs=0.02)
+
+
 def test_the_pile_at_repose_is_softer_than_below_repose():
     at_repose, _ = _solve("at-repose", [])
     below, _ = _solve("below-repose", [])
     soft_at, soft_below = softest_modes(at_repose, 2), softest_modes(below, 2)
     assert 0.0 < soft_at.eigenvalues[0] <= soft_at.eigenvalues[1] < 1.0
     assert soft_at.eigenvalues[0] < soft_below.eigenvalues[0]
+    assert soft_at.region_shares is None and all(0.0 <= h <= 1.0 for h in soft_at.horizontal_shares)
 
 
 def test_bad_requests_are_refused():

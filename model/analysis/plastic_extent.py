@@ -112,10 +112,10 @@ def column_weight(lo: float, hi: float, slope_deg: float, height: float = 1.0) -
     return primitive(hi) - primitive(lo)
 
 
-def depth_below_flank(x: float, y: float, slope_deg: float, height: float = 1.0) -> float:
-    """Normal distance of (x, y) (FE frame, x >= 0) below the right flank of the pile, the
-    line from the apex (0, H) to the toe (H cot theta, 0): H cos theta - x sin theta -
-    y cos theta (negative above it)."""
+def depth_below_flank(x, y, slope_deg: float, height: float = 1.0):
+    """Normal distance of (x, y) (FE frame, x >= 0; numbers or arrays) below the right
+    flank of the pile, the line from the apex (0, H) to the toe (H cot theta, 0):
+    H cos theta - x sin theta - y cos theta (negative above it)."""
     theta = math.radians(slope_deg)
     return height * math.cos(theta) - x * math.sin(theta) - y * math.cos(theta)
 

@@ -8,12 +8,17 @@ point), both with identity rows at the supports. lambda = v.K_t v / v.K_e v is t
 a displacement mode v costs under the tangent as a share of what it costs elastically: 1
 for an elastic body (and for every mode of the support rows), lambda < 1 where the mode
 strains plastic points, lambda -> 0 for a mechanism, a mode whose plastic strain does no
-work. Newton's rate at a root depends on the smallest lambda: as it tends to 0 the
-root tends to a singular one, where Newton converges only linearly.
+work. Newton is quadratic only within a distance of the root that shrinks with the
+smallest lambda; further out it behaves as at a singular root, where it converges only
+linearly (Decker and Kelley 1980; Griewank 1985).
 
-The softest mode is described by where its displacement is largest (the mean position of
-the ``PEAK_NODES`` nodes of largest |v|, FE frame) and the direction of v there (its angle
-from the x axis, folded into [0, 90] degrees: 0 is horizontal, 90 vertical).
+Each recorded mode v is described by L2 shares over the body (quadrature of the forms, so
+finer cells do not weigh more): its horizontal share, the integral of v_x^2 over that of
+|v|^2 (1: horizontal everywhere, 0: vertical), and, for a ``region`` given as a mask of
+points (x, y), the share of the integral of |v|^2 that lies there. The shares of a cluster
+of nearly equal eigenvalues describe their eigenspace, which any mix of its modes shares;
+the place of one mode's largest nodal displacement (``peak_at``, the mean position of the
+``PEAK_NODES`` largest, FE frame) does not, and is kept for information only.
 
 Eigenvalues by SLEPc (generalised Hermitian problem, shift-and-invert about 0 with a MUMPS
 LU of K_t); the solver's matrices are left as they were.
@@ -34,21 +39,26 @@ PEAK_NODES = 20
 
 @dataclasses.dataclass(frozen=True)
 class SoftModes:
-    """The ``eigenvalues`` (ascending) of K_t v = lambda K_e v nearest 0, and of the
-    softest mode the location (x, y) of its largest displacement and the angle of that
-    displacement from the x axis, in [0, 90] degrees."""
+    """The ``eigenvalues`` (ascending) of K_t v = lambda K_e v nearest 0; per mode its
+    ``horizontal_shares`` and ``region_shares`` (None without a region); of the softest
+    mode the place of its largest displacement and that displacement's angle from the x
+    axis, in [0, 90] degrees (module docstring)."""
     eigenvalues: tuple
+    horizontal_shares: tuple
+    region_shares: tuple | None
     peak_at: tuple
     peak_angle_deg: float
 
     def as_dict(self) -> dict:
-        return {"eigenvalues": list(self.eigenvalues), "peak_at": list(self.peak_at),
-                "peak_angle_deg": self.peak_angle_deg}
+        return {"eigenvalues": list(self.eigenvalues), "horizontal_shares": list(self.horizontal_shares),
+                "region_shares": None if self.region_shares is None else list(self.region_shares),
+                "peak_at": list(self.peak_at), "peak_angle_deg": self.peak_angle_deg}
 
 
-def softest_modes(solver, count: int = 4) -> SoftModes:
+def softest_modes(solver, count: int = 4, region=None) -> SoftModes:
     """The ``count`` smallest eigenvalues of K_t v = lambda K_e v at ``solver``'s current
-    state (module docstring). ValueError for count < 1, an elastic-only solver or a
+    state and their modes' shares (module docstring); ``region(points (N, 2)) -> bool (N,)``
+    marks the points whose share is reported. ValueError for count < 1, an elastic-only solver or a
     non-symmetric tangent (psi < phi: the generalised Hermitian problem does not apply)."""
     if count < 1:
         raise ValueError(f"softest_modes: count must be >= 1, got {count}")
@@ -82,16 +92,38 @@ def softest_modes(solver, count: int = 4) -> SoftModes:
         tangent.destroy()
         raise RuntimeError("softest_modes: SLEPc found no eigenpair")
     vector = tangent.createVecRight()
-    pairs = []
-    for i in range(found):
-        pairs.append((eps.getEigenpair(i).real, i))
-    pairs.sort()
-    eps.getEigenpair(pairs[0][1], vector)
-    peak_at, angle = _peak(solver, vector)
+    pairs = sorted((eps.getEigenpair(i).real, i) for i in range(found))[:count]
+    horizontal, inside = [], []
+    for rank, (_, i) in enumerate(pairs):
+        eps.getEigenpair(i, vector)
+        h, r = _shares(solver, vector, region)
+        horizontal.append(h)
+        inside.append(r)
+        if rank == 0:
+            peak_at, angle = _peak(solver, vector)
     eps.destroy()
     tangent.destroy()
     vector.destroy()
-    return SoftModes(tuple(float(v) for v, _ in pairs[:count]), peak_at, angle)
+    return SoftModes(tuple(float(v) for v, _ in pairs), tuple(horizontal),
+                     None if region is None else tuple(inside), peak_at, angle)
+
+
+def _shares(solver, vector, region) -> tuple[float, float | None]:
+    """(horizontal share, share in ``region`` or None) of the mode ``vector`` (module
+    docstring): L2 integrals with the forms' quadrature over the owned cells, all ranks."""
+    mode = fc.new_function(solver.V)
+    vector.copy(mode.vector)
+    fc.update_ghosts(mode)
+    owned = solver.cells[:fc.num_owned_cells(solver.domain)]
+    values = fc.eval_expression(fc.expression(mode, solver.points), owned).reshape(len(owned), -1, 2)
+    weights = solver.fields.weights(owned)
+    square = (values ** 2).sum(axis=-1)
+    sums = [float(np.sum(weights * values[..., 0] ** 2)), float(np.sum(weights * square))]
+    if region is not None:
+        mask = np.asarray(region(solver.fields.coordinates(owned).reshape(-1, 2))).reshape(square.shape)
+        sums.append(float(np.sum((weights * square)[mask])))
+    sums = solver.comm.allreduce(np.array(sums))
+    return float(sums[0] / sums[1]), (float(sums[2] / sums[1]) if region is not None else None)
 
 
 def _peak(solver, vector) -> tuple[tuple, float]:
