@@ -104,6 +104,9 @@ def test_scene_petsc_options_need_snes():
                                  "solver.petsc_options={foo=1}"])
     with pytest.raises(SceneError, match="mumps-reuse"):   # (the loop's own linear solver)
         load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps-reuse"])
+    with pytest.raises(SceneError, match="jacobian_shift"):   # (the loop's own Levenberg-Marquardt shift)
+        load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
+                                 "solver.jacobian_shift=0.01"])
     scene = load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                      'solver.petsc_options={"-snes_linesearch_type"="bt"}'])
     from model.runs.pile_problem import problem_from_scene

@@ -129,6 +129,11 @@ class NewtonSettings:
             raise ValueError(f"reuse settings: need 1 <= reuse_refactor_after ({self.reuse_refactor_after}) <= "
                              f"reuse_max_krylov ({self.reuse_max_krylov}) and blr_tolerance in [0, 1) "
                              f"({self.blr_tolerance})")
+        if not 0.0 <= self.jacobian_shift <= 1e3:
+            raise ValueError(f"jacobian_shift ({self.jacobian_shift}) must be in [0, 1000]")
+        if self.jacobian_shift and self.nonlinear_solver == "snes":
+            raise ValueError("jacobian_shift (Levenberg-Marquardt) is applied by the project's Newton loop only: "
+                             "use nonlinear_solver = newton, or jacobian_shift = 0 with snes")
         if self.apex_tangent not in APEX_TANGENTS:
             raise ValueError(f"apex_tangent must be one of {', '.join(APEX_TANGENTS)}, got {self.apex_tangent!r}")
         if not 0.0 < self.apex_jacobian_stiffness <= 1.0:

@@ -248,6 +248,9 @@ def _cross_checks(scene: dict) -> None:
     material, geometry, mesh = scene["material"], scene["geometry"], scene["mesh"]
     if scene["solver"].get("petsc_options") and scene["solver"].get("nonlinear_solver", "newton") != "snes":
         raise SceneError("solver.petsc_options: PETSc options apply only with solver.nonlinear_solver = 'snes'")
+    if scene["solver"].get("nonlinear_solver", "newton") == "snes" and scene["solver"].get("jacobian_shift", 0.0):
+        raise SceneError("solver.jacobian_shift: the Levenberg-Marquardt shift is applied by the project's Newton "
+                         "loop only; with solver.nonlinear_solver = 'snes' keep it 0")
     if scene["solver"].get("nonlinear_solver", "newton") == "snes" and scene["solver"]["linear_solver"] == "mumps-reuse":
         raise SceneError("solver.linear_solver = 'mumps-reuse' is the project's Newton loop's; with "
                          "solver.nonlinear_solver = 'snes' use mumps (and reuse factors through solver.petsc_options)")
