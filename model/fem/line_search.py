@@ -120,9 +120,10 @@ def energy_armijo(trial: Trial, norm_before: float, slope_before: float, max_hal
     return SearchResult(alpha, norm, max_halvings + 1)
 
 
-def _system_trial(system, mode):
+def _system_trial(system, mode, second=None):
     """trial(alpha) on a Newton system (``newton.NonlinearSystem`` with the residual
-    vector ``b`` and the direction ``du``): u moved to u0 + alpha du, stress only."""
+    vector ``b`` and the direction ``du``): u moved to u0 + alpha du, stress only; returns
+    (||R||, R . d), or (||R||, ``second()``) when ``second`` is given."""
     taken = [0.0]
 
     def trial(alpha):
@@ -130,7 +131,7 @@ def _system_trial(system, mode):
         taken[0] = alpha
         system.update(mode, tangent=False)
         norm = system.assemble_residual()
-        return norm, system.b.dot(system.du)
+        return norm, system.b.dot(system.du) if second is None else second()
     return trial
 
 
@@ -139,14 +140,7 @@ def energy_line_search(system, mode, norm_before: float, max_halvings: int) -> t
     linear solve, when ``b`` holds -R(u) (so phi(0) = -b . du)."""
     slope_before = -system.b.dot(system.du)
     start = system.potential_point()
-    taken = [0.0]
-
-    def trial(alpha):
-        system.step(alpha - taken[0])
-        taken[0] = alpha
-        system.update(mode, tangent=False)
-        norm = system.assemble_residual()
-        return norm, system.potential_change(start)
+    trial = _system_trial(system, mode, lambda: system.potential_change(start))
     result = energy_armijo(trial, norm_before, slope_before, max_halvings)
     return result.norm, result.alpha
 
