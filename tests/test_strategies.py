@@ -205,9 +205,56 @@ def test_reused_factorisation_keeps_factors_while_they_serve(cholesky):
     solver.destroy()
 
 
-def _solve(scene, overrides, **settings):
-    """The scene's complete ramp on the CI mesh with NewtonSettings fields changed:
-    (solver, displacement)."""
+def test_reused_factorisation_solves_to_a_given_tolerance_and_keeps_its_forcing():
+    """tolerance=1e-12 with old factors: the same A2 as above (solved only to the forcing
+    term with them) now to 1e-12, and the forcing term is left as it was."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from model.fem.factor_reuse import ReusedFactorisation, ReuseSettings
+    n = 200
+    solver = ReusedFactorisation(MPI.COMM_SELF, ReuseSettings(max_krylov=30, refactor_after=30))
+    b = PETSc.Vec().createSeq(n)
+    b.setArray(np.linspace(1.0, 2.0, n))
+    x = b.duplicate()
+    A1 = _tridiagonal(n, np.full(n, 2.5))
+    assert solver.solve(A1, b, x, residual_norm=1.0)
+    eta = solver._eta
+    A2 = _tridiagonal(n, np.full(n, 2.5) * (1 + 0.01 * np.sin(np.arange(n))))
+    assert solver.solve(A2, b, x, tolerance=1e-12)
+    r = b.duplicate()
+    A2.mult(x, r)
+    r.axpy(-1.0, b)
+    assert r.norm() <= 1e-12 * b.norm() and solver.factorisations == 1 and solver._eta == eta
+    solver.destroy()
+
+
+def test_the_jump_to_first_yield_is_exact_with_reused_factors():
+    """c > 0 with factor reuse, whose factors are those of another matrix (K_e + 100 I) when
+    the jump's linear solve comes: FGMRES with them would stop at the forcing term (0.1), and
+    the jump's residual test would refuse the step; solved exactly, the jump is accepted at
+    the first-yield factor that MUMPS LU finds, and the ramp ends at LU's answer."""
+    settings = dict(linear_solver="mumps-reuse", line_search="merit", apex_tangent="always")
+    reuse = _solver("at-repose", ["material.cohesion=0.02"], **settings)
+    reuse.assemble_jacobian()
+    other = reuse.problem.A.copy()
+    other.shift(100.0)
+    b = other.createVecLeft()
+    b.set(1.0)
+    # (a tiny last residual norm: the next forcing term is eta_max, as at the start of a solve)
+    assert reuse.linear.reused.solve(other, b, b.duplicate(), residual_norm=1e-30)
+    assert not reuse.linear.reused._refactor   # (the next solve keeps these factors)
+    reuse.solve(reuse.scene_steps)
+    lu, u_lu = _solve("at-repose", ["material.cohesion=0.02"], **{**settings, "linear_solver": "mumps"})
+    for s in (reuse, lu):
+        assert s.steps[0].reason == "elastic up to the first yield" and s.steps[0].converged
+    assert reuse.steps[0].load_factor == pytest.approx(lu.steps[0].load_factor, rel=1e-10)
+    assert np.linalg.norm(reuse.u.x.array - u_lu) <= 1e-7 * np.linalg.norm(u_lu)
+
+
+def _solver(scene, overrides, **settings):
+    """A solver of the scene on the CI mesh with NewtonSettings fields changed, not yet
+    solved (its ramp's step count in ``scene_steps``)."""
     import dataclasses
 
     from conftest import COARSE
@@ -220,7 +267,15 @@ def _solve(scene, overrides, **settings):
     domain, _, facet_tags = fc.mesh_from_msh(pile_msh_path(problem.mesh_spec))
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  degree=problem.degree, settings=dataclasses.replace(problem.newton, **settings))
-    solver.solve(problem.steps)
+    solver.scene_steps = problem.steps
+    return solver
+
+
+def _solve(scene, overrides, **settings):
+    """The scene's complete ramp on the CI mesh with NewtonSettings fields changed:
+    (solver, displacement)."""
+    solver = _solver(scene, overrides, **settings)
+    solver.solve(solver.scene_steps)
     return solver, solver.u.x.array.copy()
 
 

@@ -97,13 +97,15 @@ class ReusedFactorisation:
         """A new Newton solve (another load step or stage): forcing from eta_max again."""
         self._eta, self._previous_norm = self.settings.eta_max, None
 
-    def solve(self, A, b, x, residual_norm: float | None = None) -> bool:
+    def solve(self, A, b, x, residual_norm: float | None = None, tolerance: float | None = None) -> bool:
         """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x.
-        ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton). When new LDL^T
+        ``residual_norm``: ||R_k|| (default ||b||, b = -R_k in Newton). ``tolerance``: this
+        relative tolerance instead of the forcing term, which is then left as it was (a
+        solve that must be exact, such as the elastic jump to first yield). When new LDL^T
         factors fail (MUMPS on a singular or indefinite tangent, where LU's pivoting still
         succeeds), the solver turns to LU factors for good and solves again
         (``cholesky_fallbacks`` counts it)."""
-        eta = self.forcing(b.norm() if residual_norm is None else residual_norm)
+        eta = self.forcing(b.norm() if residual_norm is None else residual_norm) if tolerance is None else tolerance
         ok = self._solve(A, b, x, eta)
         if not ok and self.settings.cholesky:
             self.settings = dataclasses.replace(self.settings, cholesky=False)

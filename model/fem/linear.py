@@ -30,6 +30,8 @@ from model.fem.timing import Timings, timed
 
 #: the linear solvers a scene may name (``solver.linear_solver``)
 LINEAR_SOLVERS = ("mumps", "mumps-ldlt", "mumps-reuse", "petsc-lu", "gmres-gamg")
+#: the relative tolerance of an exact solve with reused factors (LinearSolver.solve(exact=True))
+EXACT_TOLERANCE = 1e-12
 FAILED = -99
 
 
@@ -79,10 +81,13 @@ class LinearSolver:
         ksp.setMonitor(lambda _ksp, it, _rnorm: setattr(self, "_iterations", it))
         return ksp
 
-    def solve(self, A, b, du) -> bool:
+    def solve(self, A, b, du, exact: bool = False) -> bool:
+        """A du = b; ``exact``: to EXACT_TOLERANCE also with reused factors (whose FGMRES
+        otherwise stops at the Eisenstat-Walker forcing term); the direct solvers are exact
+        and GMRES-GAMG runs to its own 1e-12."""
         if self.reused is not None:
             with timed("linear_solve_calls", self.timings, "linear_solve"):
-                ok = self.reused.solve(A, b, du)
+                ok = self.reused.solve(A, b, du, tolerance=EXACT_TOLERANCE if exact else None)
             self.ksp = self.reused.ksp
             self.history.append((self.reused.krylov[-1], 1 if ok else FAILED))
             return ok

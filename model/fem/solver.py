@@ -315,11 +315,12 @@ class ElastoplasticSolver:
         self.jacobian_states.append({"changed": changed,
                                      "apex": self.comm.allreduce(int(np.count_nonzero(types == APEX)))})
 
-    def solve_linear(self) -> bool:
-        """du = -J^-1 R (from ``A`` and ``b`` as assembled); False when it failed."""
+    def solve_linear(self, exact: bool = False) -> bool:
+        """du = -J^-1 R (from ``A`` and ``b`` as assembled); False when it failed.
+        ``exact``: to full accuracy whatever the linear solver (``linear.LinearSolver.solve``)."""
         self.problem.b.scale(-1.0)
         self.counters.linear_solves += 1
-        return self.linear.solve(self.problem.A, self.problem.b, self.problem.du)
+        return self.linear.solve(self.problem.A, self.problem.b, self.problem.du, exact=exact)
 
     def potential_point(self):
         """The current iterate's trial stress x, its projection P(x) on the yield cone and

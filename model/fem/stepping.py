@@ -77,7 +77,7 @@ def elastic_to_first_yield(solver, target: float, settings=None) -> float:
     solver.start_from_converged()
     norm0 = solver.assemble_residual()
     solver.assemble_jacobian()
-    if not solver.solve_linear():
+    if not solver.solve_linear(exact=True):   # (the jump is accepted on its residual: no inexact solve)
         solver.restore()
         return 0.0
     solver.step(1.0)
