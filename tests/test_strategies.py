@@ -252,6 +252,15 @@ def test_the_jump_to_first_yield_is_exact_with_reused_factors():
     assert np.linalg.norm(reuse.u.x.array - u_lu) <= 1e-7 * np.linalg.norm(u_lu)
 
 
+def test_a_newton_call_without_the_shift_does_not_inherit_one():
+    import dataclasses
+    solver = _solver("below-repose", ["loading.steps=1"], jacobian_shift=1e-2)
+    solver.solve(solver.scene_steps)
+    assert solver.jacobian_shift > 0.0   # (the last shifted Jacobian's mu)
+    result = solver.newton(0.9, settings=dataclasses.replace(solver.settings, jacobian_shift=0.0))
+    assert result.converged and result.iterations > 0 and solver.jacobian_shift == 0.0
+
+
 def _solver(scene, overrides, **settings):
     """A solver of the scene on the CI mesh with NewtonSettings fields changed, not yet
     solved (its ramp's step count in ``scene_steps``)."""

@@ -222,8 +222,8 @@ def newton(system: NonlinearSystem, load: str, load_factor: float, mode, setting
         stop = stop_reason(norm, norms, iteration, reference, settings.atol, rtol, max_iterations, stall)
         if stop is not None:
             return NewtonResult(stop == "converged", iteration, norms, stop)
-        if settings.jacobian_shift:
-            system.jacobian_shift = settings.jacobian_shift * norm / reference
+        # (set on every iteration, so that a later call without the shift does not inherit one)
+        system.jacobian_shift = settings.jacobian_shift * norm / reference if reference > 0.0 else 0.0
         system.assemble_jacobian()
         solved = system.solve_linear()
         if not solved and settings.apex_tangent == "on-failure" and not mode.apex_jacobian_stiffness:

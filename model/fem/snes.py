@@ -80,6 +80,7 @@ class SnesNewton:
         line search is used by the named configuration's pre-check)."""
         system = self.system
         system.set_factor(load, load_factor)
+        system.jacobian_shift = 0.0   # (Levenberg-Marquardt is the project loop's only; settings refuse it here)
         self.run = {"mode": mode, "settings": settings, "restart": restart, "stall": stall, "alphas": alphas,
                     "line_search": line_search,
                     "rtol": settings.rtol if rtol is None else rtol, "reason": None, "norms": [],

@@ -285,8 +285,9 @@ class ElastoplasticSolver:
                                 structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
 
     def elastic_matrix(self):
-        """K_e (the tangent C at every point; identity rows at the supports), assembled
-        once; ``A`` is left holding the Jacobian of the current state."""
+        """K_e (the tangent C at every point; identity rows at the supports of its first
+        use: a support released later keeps its identity row here), assembled once; ``A``
+        is left holding the Jacobian of the current state."""
         if self._elastic_jacobian is None:
             self.complete_tangent()
             self.fields.scatter(tangent=np.broadcast_to(self.stiffness, self.fields.shape + (4, 4)))
