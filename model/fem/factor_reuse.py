@@ -9,8 +9,11 @@ did not converge in ``max_krylov`` (that solve is then repeated with new factors
 
 The linear tolerance follows Eisenstat and Walker (1996), choice 2:
 eta_k = gamma (||R_k|| / ||R_{k-1}||)^2, safeguarded by gamma eta_{k-1}^2 when that is
-above 0.1, and kept in [eta_min, eta_max]. Newton's convergence test is on the residual
-actually reached, so an inexact direction changes the path, never what is accepted.
+above 0.1, and kept in [eta_min, eta_max]. The forcing carries over from one Newton solve
+to the next: the first residual of a new load step or stage is far above the last one of
+the converged solve, so the ratio caps eta at eta_max again by itself. Newton's convergence
+test is on the residual actually reached, so an inexact direction changes the path, never
+what is accepted.
 """
 from __future__ import annotations
 
@@ -92,10 +95,6 @@ class ReusedFactorisation:
             self._eta = min(s.eta_max, max(eta, s.eta_min))
         self._previous_norm = residual_norm
         return self._eta
-
-    def restart(self) -> None:
-        """A new Newton solve (another load step or stage): forcing from eta_max again."""
-        self._eta, self._previous_norm = self.settings.eta_max, None
 
     def solve(self, A, b, x, residual_norm: float | None = None, tolerance: float | None = None) -> bool:
         """A x = b (FGMRES to the forcing tolerance); True when it converged to finite x.
