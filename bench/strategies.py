@@ -105,10 +105,11 @@ FULL_ONLY = ("merit + reuse + apex + elastic preconditioner", "SNES + lagged LU"
 #: cases: label -> (scene, overrides, configurations measured, mesh levels: full, QUICK)
 CASES = {
     "at repose, c = 0": ("at-repose", [], list(CONFIGS), ([5000, 20000, 80000], [1200, 2500, 5000])),
+    # (QUICK: two levels, enough for a trend of the soft modes; the QUICK build's budget)
     "at repose, c = 0.02": ("at-repose", ["material.cohesion=0.02"], ["today", DEFAULT, "scaled start + merit + reuse"],
-                            ([5000, 20000, 80000], [1200, 2500, 5000])),
+                            ([5000, 20000, 80000], [1200, 2500])),
     "below repose, c = 0": ("below-repose", [], ["today", DEFAULT, "scaled start + merit + reuse"],
-                            ([5000, 20000, 80000], [1200, 2500, 5000])),
+                            ([5000, 20000, 80000], [1200, 2500])),
     "below repose, psi = 0": ("below-repose", ["material.dilatancy_deg=0"], ["today", DEFAULT,
                                                                             "scaled start + merit + reuse"],
                               ([5000], [1200])),
