@@ -32,13 +32,25 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _version() -> str:
-    from model.core.provenance import package_version
-    return f"sandpile {package_version()}"
+    """``sandpile <package version> (code <source hash>, git <commit>[, uncommitted edits])``."""
+    from model.core.provenance import code_version, git_commit, package_version
+    git = git_commit()
+    commit = git["commit"] or f"none: {git['why']}"
+    dirty = ", uncommitted edits in model/ or meshes/" if git.get("dirty") else ""
+    return f"sandpile {package_version()} (code {code_version()}, git {commit}{dirty})"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: print :func:`_version` unwrapped (argparse's own action wraps it)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(_version())
+        parser.exit(0)
 
 
 def _parser():
     p = _Parser(prog="sandpile", description="Mohr-Coulomb sandpile model (also: python -m model)")
-    p.add_argument("--version", action="version", version=_version())
+    p.add_argument("--version", action=_VersionAction, nargs=0, help="show the package, code version and git commit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     from model.scenes.schema import keys_help_text
     run = sub.add_parser("run", help="run a scene (a name in model/scenes or a TOML path)", epilog=keys_help_text(),
@@ -66,15 +78,16 @@ def _fail(message: str) -> int:
     return 2
 
 
-def _out_problem(out: pathlib.Path) -> str | None:
-    """Why --out cannot take the run's results (it is replaced as a whole), or None."""
-    for p in (out, *out.parents):
-        if p.exists() and not p.is_dir():
-            return f"--out {out}: {p} exists and is not a folder"
-    if out.is_dir() and any(out.iterdir()) and not (out / "summary.json").is_file():
-        return (f"--out {out}: an existing folder that is not the output of a run (no summary.json); "
-                "refusing to replace it")
-    return None
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT."""
+
+
+def _raise_terminated(signum, frame):  # noqa: ARG001 -- the signal module's signature
+    raise _Terminated()
+
+
+#: exit codes of a run stopped by a signal: 128 + the signal number, as a shell reports it
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 
 
 def main(argv=None) -> int:
@@ -90,7 +103,7 @@ def main(argv=None) -> int:
             return _fail(str(exc))
         write_stress_csv(run_strain_path(material, strains), sys.stdout)
         return 0
-    from model.scenes.load import available_scenes, load_scene
+    from model.scenes.load import available_scenes
     from model.scenes.schema import SceneError, key_reference_text
     if args.command == "scenes":
         print("\n".join(available_scenes()))
@@ -101,28 +114,15 @@ def main(argv=None) -> int:
         except SceneError as exc:
             return _fail(str(exc))
         return 0
-    from meshes.pile import MeshParameterError
-
-    from model.constitutive.material import MaterialParameterError
+    from model.api import check_scene, input_errors, user_scene
     try:
-        scene = load_scene(args.scene, args.overrides)
-        if "domain" in scene:
-            from model.runs.general_problem import check_general
-            check_general(scene)  # the file's groups against the boundary table
-        else:
-            from model.runs.pile_problem import problem_from_scene
-            from model.runs.states import resolve_start_from
-            problem_from_scene(scene)  # every check that does not need a mesh
-            resolve_start_from(scene)
-    except SceneError as exc:
-        return _fail(str(exc))
-    except MeshParameterError as exc:  # PileMeshSpec validates in its constructor (cell-count cap)
-        return _fail(f"mesh: {exc}")
-    except MaterialParameterError as exc:
-        return _fail(f"material: {exc}")
-    from model.runs.run import default_out_dir, run_scene
+        scene = user_scene(args.scene, args.overrides)
+        check_scene(scene)   # every check that does not need a mesh
+    except input_errors() as exc:
+        return _fail(_input_message(exc))
+    from model.runs.outputs import default_out_dir, out_dir_problem, run_brief
     out = args.out or default_out_dir(scene, args.overrides)
-    problem = _out_problem(out)
+    problem = out_dir_problem(out)
     if problem:
         return _fail(problem)
     if args.check:
@@ -130,29 +130,53 @@ def main(argv=None) -> int:
               + (f" with {len(args.overrides)} override(s)" if args.overrides else "")
               + f"; a run would write {out}")
         return 0
+    from model.runs.run import run_scene
     log = None if args.quiet else (lambda line: print(line, flush=True))
-    # on a terminal: a progress bar, the log lines written around it; otherwise the log's
-    # one line per step
-    summary = run_scene(scene, out, log=log, progress=not args.quiet and sys.stderr.isatty(),
-                        overrides=args.overrides)
+    # SIGTERM (a scheduler, kill) stops a run as Ctrl-C does: the solve ends at the next
+    # Python instruction, the converged steps are written, marked interrupted
+    import signal
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        # on a terminal: a progress bar, the log lines written around it; otherwise the
+        # log's one line per step
+        summary = run_scene(scene, out, log=log, progress=not args.quiet and sys.stderr.isatty(),
+                            overrides=args.overrides, interruptions=(KeyboardInterrupt, _Terminated))
+    except (KeyboardInterrupt, _Terminated) as exc:   # a second signal while the folder was written
+        code = EXIT_SIGTERM if isinstance(exc, _Terminated) else EXIT_SIGINT
+        print(f"interrupted ({'SIGTERM' if code == EXIT_SIGTERM else 'SIGINT'}) before a converged state could "
+              f"be written; nothing written to {out}", file=sys.stderr)
+        return code
+    except input_errors() as exc:   # found only with the mesh (e.g. a probe outside the pile)
+        return _fail(_input_message(exc))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     from mpi4py import MPI
     if MPI.COMM_WORLD.rank == 0:
-        brief = {k: summary[k] for k in ("scene", "converged", "load_factor_reached", "plastic_area_fraction",
-                                         "newton_iterations_total")}
-        brief["time_s"] = round(summary["timing_s"]["run_total"], 2)
-        brief["cells"] = summary["mesh"]["cells"]
-        if "equilibrium" in summary:
-            brief["equilibrium_relative_error"] = summary["equilibrium"]["relative_error"]
-        if summary.get("collapse_load_factor") is not None:
-            brief["collapse_load_factor"] = summary["collapse_load_factor"]
-        if summary.get("experiment"):
-            brief["experiment_held"] = summary["experiment"]["held"]
-            brief["experiment_force_held"] = summary["experiment"]["force_held"]
-        print(json.dumps(brief))
-        print(f"outputs in {out}")
-        if not summary["converged"]:
+        print(json.dumps(run_brief(summary, out)))
+        interrupted = summary.get("interrupted")
+        if not args.quiet and not interrupted:
+            print(f"outputs in {out}", file=sys.stderr)
+        if interrupted:
+            print(f"interrupted ({interrupted['signal']}) {interrupted['where']}; the converged steps are in {out} "
+                  "(summary.json: \"interrupted\", not cached)", file=sys.stderr)
+        elif not summary["converged"]:
             print(f"error: {summary['failure']['message']}", file=sys.stderr)
+    interrupted = summary.get("interrupted")
+    if interrupted:
+        return EXIT_SIGTERM if interrupted["signal"] == "SIGTERM" else EXIT_SIGINT
     return 0 if summary["converged"] else 1
+
+
+def _input_message(exc) -> str:
+    """One line for a refused input: the error's text, prefixed by what it concerns."""
+    from meshes.pile import MeshParameterError
+
+    from model.constitutive.material import MaterialParameterError
+    if isinstance(exc, MeshParameterError):
+        return f"mesh: {exc}"
+    if isinstance(exc, MaterialParameterError):
+        return f"material: {exc}"
+    return str(exc)
 
 
 def console() -> None:

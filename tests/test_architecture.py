@@ -27,8 +27,12 @@ ALLOWED = {
     "model.limit_load": {"model.core", "meshes", "model.constitutive", "model.scenes", "model.analysis",
                          "model.fem", "model.limit_load"},
     "model.runs": EVERYTHING_BELOW_CLI,
-    "model.cli": EVERYTHING_BELOW_CLI | {"model.cli"},
+    # the Python entry point (model.run) and the command line, side by side at the top
+    "model.api": EVERYTHING_BELOW_CLI | {"model.api"},
+    "model.cli": EVERYTHING_BELOW_CLI | {"model.cli", "model.api"},
     "model.__main__": EVERYTHING_BELOW_CLI | {"model.cli"},
+    # the package itself: its one lazy attribute, model.run
+    "model": {"model.api"},
     "bench": EVERYTHING_BELOW_CLI | {"bench"},
 }
 #: third-party packages a numpy-only room must not import
@@ -87,8 +91,9 @@ def import_graph(root: pathlib.Path) -> dict:
 
 
 def room_of(module: str) -> str | None:
-    """The room of a module: the longest key of ALLOWED that is a dotted prefix of it."""
-    rooms = [r for r in ALLOWED if module == r or module.startswith(r + ".")]
+    """The room of a module: the longest key of ALLOWED that is a dotted prefix of it
+    (the package ``model`` is a room of its own, never a prefix)."""
+    rooms = [r for r in ALLOWED if module == r or (r != "model" and module.startswith(r + "."))]
     return max(rooms, key=len) if rooms else None
 
 
@@ -149,7 +154,7 @@ def test_imports_point_down_the_layers():
 
 
 def test_every_module_has_a_room():
-    assert [m for m in project_modules(REPO) if m != "model" and room_of(m) is None] == []
+    assert [m for m in project_modules(REPO) if room_of(m) is None] == []
 
 
 @pytest.mark.parametrize("room", ["model.core", "model.constitutive", "model.scenes", "model.analysis"])

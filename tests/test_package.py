@@ -42,7 +42,7 @@ def test_tqdm_is_importable_in_the_venv():
 
 def test_version_is_the_pyproject_version():
     proc = sandpile("--version")
-    assert proc.returncode == 0 and proc.stdout.strip() == f"sandpile {PYPROJECT['project']['version']}"
+    assert proc.returncode == 0 and proc.stdout.startswith(f"sandpile {PYPROJECT['project']['version']} (code ")
 
 
 def test_console_command_is_python_m_model():

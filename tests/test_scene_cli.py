@@ -363,14 +363,17 @@ def test_unreadable_scene_file(tmp_path, monkeypatch):
 
 
 def test_out_guard_allows_new_empty_and_previous_run_folders(tmp_path):
-    assert cli._out_problem(tmp_path / "new") is None
-    assert cli._out_problem(tmp_path / "new" / "deeper") is None
+    from model.runs.outputs import out_dir_problem
+    assert out_dir_problem(tmp_path / "new") is None
+    assert out_dir_problem(tmp_path / "new" / "deeper") is None
     (tmp_path / "empty").mkdir()
-    assert cli._out_problem(tmp_path / "empty") is None
+    assert out_dir_problem(tmp_path / "empty") is None
     previous = tmp_path / "previous"
     previous.mkdir()
     (previous / "summary.json").write_text("{}")
-    assert cli._out_problem(previous) is None
+    assert out_dir_problem(previous) is None
+    # the writability probe leaves nothing behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty", "previous"]
 
 
 def test_rerun_into_a_previous_run_folder_replaces_it(tmp_path):

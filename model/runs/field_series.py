@@ -81,8 +81,9 @@ class FieldSeries:
         stress = np.einsum("q,cqk->ck", w, s.stress_n[:n_owned])
         plastic = s.plastic_n[:n_owned] @ w
         eps_p = s.plastic_strain_eq[:n_owned] @ w
+        placed = s.placed[:n_owned].astype(float) @ w
         x, u = self._vertex_values()
-        local = {"x": x, "u": u, "stress": stress, "plastic": plastic, "eps_p": eps_p}
+        local = {"x": x, "u": u, "stress": stress, "plastic": plastic, "eps_p": eps_p, "placed": placed}
         pieces = s.comm.gather(local, root=0)
         if s.comm.rank != 0:
             return
@@ -98,6 +99,17 @@ class FieldSeries:
         values["equivalent_plastic_strain"] = data["eps_p"]
         displacement = np.zeros((len(vertices), 3))
         displacement[cells.reshape(-1), :2] = data["u"].reshape(-1, 2)
+        if s.construction:
+            # a pour: the material not yet placed (a soft filler) is not the pile: NaN,
+            # which ParaView leaves blank, in every field of its cells and at the nodes
+            # that touch no placed cell
+            unplaced = data["placed"] == 0.0
+            for name in values:
+                values[name] = np.where(unplaced, np.nan, values[name])
+            touched = np.zeros(len(vertices), dtype=bool)
+            touched[cells[~unplaced].reshape(-1)] = True
+            displacement[~touched] = np.nan
+            values["placed"] = data["placed"]
         self.snapshots.append({"time": float(time), "cell": values, "displacement": displacement})
 
     def write(self, path: pathlib.Path) -> None:
@@ -114,7 +126,7 @@ def _mirror(data: dict) -> dict:
     mirrored = {"x": data["x"][:, order] * flip + 0.0,   # + 0.0: no -0.0 on the axis
                 "u": data["u"][:, order] * flip,
                 "stress": data["stress"] * np.array([1.0, 1.0, 1.0, -1.0]),
-                "plastic": data["plastic"], "eps_p": data["eps_p"]}
+                "plastic": data["plastic"], "eps_p": data["eps_p"], "placed": data["placed"]}
     return {k: np.concatenate([data[k], mirrored[k]]) for k in data}
 
 
@@ -129,13 +141,16 @@ def _merge_vertices(x: np.ndarray):
 
 
 def nodal_average(cells: np.ndarray, area: np.ndarray, values: np.ndarray, n_vertices: int) -> np.ndarray:
-    """Area-weighted average at each vertex of the cell values of the cells around it."""
+    """Area-weighted average at each vertex of the cell values of the cells around it;
+    cells whose value is NaN (not yet placed) are left out, and a vertex with no other
+    cell around it is NaN."""
     weight = np.zeros(n_vertices)
     total = np.zeros(n_vertices)
+    known = np.isfinite(values)
     for corner in range(cells.shape[1]):
-        np.add.at(weight, cells[:, corner], area)
-        np.add.at(total, cells[:, corner], area * values)
-    return total / np.where(weight > 0, weight, 1.0)
+        np.add.at(weight, cells[known, corner], area[known])
+        np.add.at(total, cells[known, corner], area[known] * values[known])
+    return np.where(weight > 0, total / np.where(weight > 0, weight, 1.0), np.nan)
 
 
 def cell_areas(vertices: np.ndarray, cells: np.ndarray) -> np.ndarray:

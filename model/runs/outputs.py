@@ -11,8 +11,10 @@ y up); the wedge block alone uses the paper's frame (compression positive).
 from __future__ import annotations
 
 import hashlib
+import os
 import pathlib
 import re
+import tempfile
 import time
 
 import numpy as np
@@ -39,6 +41,36 @@ def default_out_dir(scene: dict, overrides=()) -> pathlib.Path:
             readable = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:10]
         name = f"{name}+{readable}"
     return pathlib.Path.cwd() / "results" / name
+
+
+def out_dir_problem(out: pathlib.Path) -> str | None:
+    """Why ``out`` cannot take a run's results, or None: a path component that is not a
+    folder, an existing folder that is not a run's output (a run replaces its folder as a
+    whole), or a place where the folder cannot be created and written (probed by creating
+    and removing a temporary folder and file in the nearest existing ancestor, so nothing
+    is left behind). Called before any computation."""
+    out = pathlib.Path(out).absolute()
+    for p in (out, *out.parents):
+        if p.exists() and not p.is_dir():
+            return f"--out {out}: {p} exists and is not a folder"
+    if out.is_dir() and any(out.iterdir()) and not (out / "summary.json").is_file():
+        return (f"--out {out}: an existing folder that is not the output of a run (no summary.json); "
+                "refusing to replace it")
+    # the run writes a hidden sibling of out and renames it: its parent must be writable
+    ancestor = out.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    try:
+        probe = pathlib.Path(tempfile.mkdtemp(prefix=".sandpile-probe-", dir=ancestor))
+        try:
+            (probe / "summary.json").write_text("{}")
+        finally:
+            for child in probe.iterdir():
+                child.unlink()
+            os.rmdir(probe)
+    except OSError as exc:
+        return f"--out {out}: cannot create and write a folder in {ancestor} ({exc.strerror or exc})"
+    return None
 
 
 #: what the numbers of a summary are measured in, and their signs
@@ -81,7 +113,8 @@ def null_meanings(summary: dict) -> dict:
         "collapse_load_factor": "not a ramp-to-collapse run (loading.mode = steps)",
         "collapse": "not a ramp-to-collapse run (loading.mode = steps)",
         "construction": "the pile was not poured in layers (construction.mode = switch-on or absent)",
-        "failure": "the solve converged",
+        "failure": "the solve converged (or the run was interrupted: see interrupted)",
+        "interrupted": "the run was not interrupted (SIGINT or SIGTERM)",
         "experiment": "no probe or basal-segment experiment in this scene",
         "scene_file": "the scene was built in code, not read from a file",
     }
@@ -152,6 +185,37 @@ def solve_summary(scene: dict, overrides, solver, sizes: dict, effects, converge
         "mesh": sizes,
         "versions": fc.versions(),
     }
+
+
+def run_brief(summary: dict, out) -> dict:
+    """The CLI's one-line JSON brief of a run: whether it converged (or was interrupted)
+    and how far it got, its size, time and checks, the experiment's outcome, and ``out``,
+    the run folder."""
+    brief = {k: summary.get(k) for k in ("scene", "converged", "load_factor_reached", "plastic_area_fraction",
+                                         "newton_iterations_total")}
+    if summary.get("interrupted"):
+        brief["interrupted"] = summary["interrupted"]
+    brief["time_s"] = round(summary["timing_s"]["run_total"], 2)
+    brief["cells"] = summary["mesh"]["cells"]
+    if summary.get("equilibrium"):
+        brief["equilibrium_relative_error"] = summary["equilibrium"]["relative_error"]
+    construction = summary.get("construction")
+    if construction:
+        brief["layers_placed"] = construction["layers_placed"]
+        brief["layers_planned"] = construction["layers_planned"]
+    if summary.get("collapse_load_factor") is not None:
+        brief["collapse_load_factor"] = summary["collapse_load_factor"]
+    experiment = summary.get("experiment")
+    if experiment:
+        if experiment.get("control") == "plate":   # displacement control: how far the plate moved
+            brief.update({"experiment_completed": experiment.get("completed"),
+                          "experiment_displacement_reached": experiment.get("displacement_reached"),
+                          "experiment_force_max": experiment.get("force_max")})
+        else:                                     # force control: the force held
+            brief.update({"experiment_held": experiment.get("held"),
+                          "experiment_force_held": experiment.get("force_held")})
+    brief["out"] = str(out)
+    return brief
 
 
 def write_run_folder(out_dir: pathlib.Path, comm, summary: dict, lines: list, t_start: float,

@@ -224,21 +224,32 @@ def _experiment_phase(solver, experiment, say):
     return experiment
 
 
-def _pour_in_layers(solver, problem, construction: Construction, say):
+def _pour_in_layers(solver, problem, construction: Construction, say, record: dict, check=None) -> None:
     """Pour the pile as N similar piles of heights H k/N (apex on the axis, same slope):
     layer k is the material under the k-th pile and not under the (k-1)-th, placed
     unstressed on the deformed pile below it; its weight is ramped in
     ``steps_per_layer`` increments with the placed layers' weight held. The mesh
     conforms to the layers (``PileMeshSpec.layers``), so each layer's free surface is a
-    straight chain of element edges at the slope. Returns the per-layer record (points
-    placed, Newton iterations); a layer that fails raises ``SolveFailed`` naming the
-    layer and its layer load factor (the weight factor of that layer, 0 to 1)."""
+    straight chain of element edges at the slope.
+
+    ``record`` (the summary's ``construction``) is filled as the pour goes, so that it
+    describes a pour that stops as well as one that finishes: ``layers_planned`` N,
+    ``layers`` (one entry per finished layer: points placed, Newton iterations, the
+    indices of its steps in the summary's ``steps``), ``layers_placed``,
+    ``layer_in_progress`` (None when finished) and ``layer_load_factor_reached`` (the
+    converged weight factor of the layer in progress, 0 to 1). A layer that fails raises
+    ``SolveFailed`` naming the layer and its layer load factor. ``check(state_text)``, when
+    given, is called after every finished layer (the equilibrium check of that converged
+    state, kept in ``record["_equilibrium"]``: placing the next layer drops the filler's
+    stress there, so a pour that stops at that layer's first increment is checked on this
+    state)."""
     spec = problem.mesh_spec
     n, steps = construction.layers, construction.steps_per_layer
     x = solver.quadrature_points()
     slope = math.tan(math.radians(spec.slope_deg))
     solver.hold_reached("main", 1.0)          # gravity on the placed material: weight 1
-    layers = []
+    record.update({"mode": "layers", "layers_planned": n, "layers": [], "layers_placed": 0,
+                   "layer_in_progress": 1, "layer_load_factor_reached": 0.0, "layer_steps": []})
     for k in range(1, n + 1):
         height = spec.height * k / n
         # whole cells, by their centroid (the mean of their quadrature points)
@@ -246,18 +257,59 @@ def _pour_in_layers(solver, problem, construction: Construction, say):
         under_cell = centre[:, 1] <= height - np.abs(centre[:, 0]) * slope if k < n else np.ones(len(x), dtype=bool)
         under = np.repeat(under_cell[:, None], x.shape[1], axis=1)
         before = len(solver.steps)
+        record["layer_in_progress"], record["layer_load_factor_reached"] = k, 0.0
         placed = solver.start_layer(under)
         try:
             solver.solve(steps, target=1.0, load="probe")
         except SolveFailed as exc:
+            record["layer_load_factor_reached"] = float(solver.reached_probe_factor)
+            record["layer_steps"].append([k, before, len(solver.steps)])
             raise SolveFailed(f"layer {k}/{n} (pile height {height / spec.height:.3f} H): {exc}",
                               exc.load_factor_reached, exc.residual_stalled_at) from None
+        finally:
+            record["layer_load_factor_reached"] = float(solver.reached_probe_factor)
         solver.finish_layer()
         iterations = sum(s.iterations for s in solver.steps[before:])
+        record["layers"].append({"layer": k, "height": height, "points_placed": placed,
+                                 "newton_iterations": iterations, "steps": [before, len(solver.steps)]})
+        record["layer_steps"].append([k, before, len(solver.steps)])
+        record.update({"layers_placed": k, "layer_in_progress": None if k == n else k + 1,
+                       "layer_load_factor_reached": 0.0})
+        if check is not None:
+            record["_equilibrium"] = check(f"the converged state after layer {k}/{n}")
         say(f"layer {k}/{n}: pile height {height / spec.height:.3f} H, {placed} points placed, "
             f"{iterations} Newton iterations")
-        layers.append({"layer": k, "height": height, "points_placed": placed, "newton_iterations": iterations})
-    return {"mode": "layers", "layers": layers}
+
+
+def pour_progress(record: dict) -> float:
+    """The pour's progress (k - 1 + f) / N: k - 1 layers placed of N, and the layer in
+    progress at converged weight factor f (1 when every layer is placed)."""
+    n = record["layers_planned"]
+    if record["layer_in_progress"] is None:
+        return 1.0
+    return (record["layers_placed"] + record["layer_load_factor_reached"]) / n
+
+
+def where_stopped(record: dict | None, solver) -> str:
+    """Where a run stopped, in words: the layer and its weight factor for a pour, else
+    the load factor (and the probe factor of an experiment)."""
+    if record:
+        if record["layer_in_progress"] is None:
+            return f"after the last layer ({record['layers_planned']}/{record['layers_planned']})"
+        return (f"at layer {record['layer_in_progress']}/{record['layers_planned']}, layer load factor "
+                f"{record['layer_load_factor_reached']:.4g} ({record['layers_placed']} layers placed)")
+    text = f"at load factor {solver.reached_load_factor:.4g}"
+    if solver.reached_probe_factor:
+        text += f", probe factor {solver.reached_probe_factor:.4g}"
+    return text
+
+
+def _label_layer_steps(steps: list, record: dict) -> None:
+    """The summary's steps of a pour: a step that ramped a layer's weight is labelled
+    ``load = "layer"`` with its ``layer`` index (the solver ramps it as its second load)."""
+    for k, first, end in record.get("layer_steps", []):
+        for step in steps[first:end]:
+            step["load"], step["layer"] = "layer", k
 
 
 def _plastic_area_fraction(solver) -> float:
@@ -354,23 +406,31 @@ def progress_bar(enabled: bool, comm, target: float = 1.0):
     return bar
 
 
-def _equilibrium(solver, half):
-    """Vertical force balance of the final state: support reactions + every external
-    force (gravity, probe, released reactions) = 0, relative to the weight."""
+def _equilibrium(solver, half, state: str):
+    """Vertical force balance of the last converged state (``state`` says which): support
+    reactions + every external force (gravity on the placed material, probe, released
+    reactions) = 0, relative to the weight of that state (a pour: the material placed, the
+    layer in progress at its weight factor). ``relative_error`` is None when nothing
+    carries weight yet (no check is possible)."""
     # (a vertex shared by two supports, e.g. a segment's end, counts once)
     support_y = [dofs for comp, spec, dofs in solver.dirichlet_dofs if comp == 1]
     reaction = solver.base_reaction(np.unique(np.concatenate(support_y))) if support_y else 0.0
     external = solver.external_force_y()
-    weight = solver.weight()
+    # a pour: gravity on the placed material (layer in progress at its weight factor) is
+    # its only load, so its weight is -external_force_y
+    weight = 0.0 - external if solver.construction else solver.weight()
     factor = 2.0 if half else 1.0
-    scale = abs(weight) if weight else max(abs(external), 1e-300)
-    return {"weight": factor * weight, "base_reaction_y": factor * reaction,
-            "external_force_y": factor * external,
-            "relative_error": abs(reaction + external) / scale}
+    scale = abs(weight) if weight else abs(external)
+    check = {"state": state, "weight": factor * weight, "base_reaction_y": factor * reaction,
+             "external_force_y": factor * external,
+             "relative_error": abs(reaction + external) / scale if scale > 0 else None}
+    if scale == 0:
+        check["relative_error_null"] = "nothing carries weight in this state (load factor 0, or no material placed yet): no check"
+    return check
 
 
-def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
-              comm=MPI.COMM_WORLD, state_dir=None, overrides=()) -> dict:
+def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
+              comm=MPI.COMM_WORLD, state_dir=None, overrides=(), interruptions: tuple = ()) -> dict:
     """Mesh and solve a validated scene; write its outputs; return the summary.
 
     Only what the scene declares is built: no return map without ``plasticity`` (one
@@ -380,7 +440,15 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     (``model.runs.states``), computing and storing it once when missing. The summary has
     ``converged`` False (and the last converged state is written) when a solve stopped.
     ``overrides`` (the ``--set`` texts the scene was loaded with) are recorded in the
-    summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it)."""
+    summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it).
+    ``scene`` is a validated scene dict or a typed :class:`~model.scenes.typed.Scene`.
+
+    ``interruptions`` (e.g. ``(KeyboardInterrupt,)``, as the CLI passes with its SIGTERM
+    exception): exceptions that stop the solve phase as a failed step does: the last
+    converged state is written with ``converged: false`` and ``interrupted``
+    {"signal", "where"}. Others (by default every one) propagate and nothing is written."""
+    if isinstance(scene, Scene):
+        scene = scene.data
     if "domain" in scene:
         return run_general(scene, out_dir, log=log, comm=comm, overrides=overrides)
     t_start = time.perf_counter()
@@ -402,7 +470,6 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
 
     probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
                               else (None, None))
-    construction = None
     if layered:   # the solver's second load factor ramps each new layer's weight
         problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
                                                                           viscous_continuation="never"))
@@ -419,52 +486,63 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
     say(f"scene {scene['name']}: {sizes['cells']} cells, {sizes['dofs']} dofs, "
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
         f"effects {', '.join(problem.effects)}")
-    converged, failure, collapse = True, None, None
+    converged, failure, collapse, interrupted = True, None, None, None
+    construction = {} if layered else None   # filled as the pour goes (_pour_in_layers)
     gravity_state = {"source": "solved"}
     key = states.state_key(start_scene or scene) if use_state else None
-    stored = states.load(key, comm, state_dir) if use_state else None
-    if stored is not None:
-        solver.load_state(stored)
-        observer.record()   # the stored gravity state: the first record and snapshot
-        gravity_state = {"source": "stored", "key": key,
-                         "from_scene": (start_scene or scene)["name"]}
-        say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
-    elif layered:
-        try:
-            construction = _pour_in_layers(solver, problem, typed.construction, say)
-        except SolveFailed as exc:
-            converged, failure = False, exc
-            say(f"STOPPED: {exc}")
-    elif typed.loading.mode == "ramp-to-collapse":
-        # gravity raised until equilibrium is lost: the collapse load factor, bracketed
-        wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, mesh.msh, {}, {}, {},
-                                              problem.unit_weight)
-        result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=typed.loading.initial_factor,
-                                             rtol=typed.loading.collapse_rtol, log=say)
-        collapse = result.as_dict()
-        converged = result.converged
-        # the state kept is the last converged one, at the collapse load factor
-    else:
-        # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
-        steps = problem.steps if problem.plastic else 1
-        try:
-            solver.solve(steps, target=typed.loading.target)   # progress: the observer's bar
-        except SolveFailed as exc:
-            converged, failure = False, exc
-            say(f"STOPPED: {exc}")
-        if use_state and converged:
-            states.save(key, solver.state(), comm, state_dir)
-            gravity_state = {"source": "solved and stored", "key": key}
-    if converged and experiment is not None:
-        experiment = _experiment_phase(solver, experiment, say)
+    try:
+        stored = states.load(key, comm, state_dir) if use_state else None
+        if stored is not None:
+            solver.load_state(stored)
+            observer.record()   # the stored gravity state: the first record and snapshot
+            gravity_state = {"source": "stored", "key": key,
+                             "from_scene": (start_scene or scene)["name"]}
+            say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
+        elif layered:
+            try:
+                _pour_in_layers(solver, problem, typed.construction, say, construction,
+                                check=lambda text: _equilibrium(solver, problem.mesh_spec.half, text))
+            except SolveFailed as exc:
+                converged, failure = False, exc
+                say(f"STOPPED: {exc}")
+        elif typed.loading.mode == "ramp-to-collapse":
+            # gravity raised until equilibrium is lost: the collapse load factor, bracketed
+            wrapped = limit_load.LimitLoadProblem(solver, domain, None, facet_tags, mesh.msh, {}, {}, {},
+                                                  problem.unit_weight)
+            result = limit_load.ramp_to_collapse(wrapped, "gravity", initial=typed.loading.initial_factor,
+                                                 rtol=typed.loading.collapse_rtol, log=say)
+            collapse = result.as_dict()
+            converged = result.converged
+            # the state kept is the last converged one, at the collapse load factor
+        else:
+            # linear elasticity is linear in the load: one solve; c = 0 plasticity: loading.steps
+            steps = problem.steps if problem.plastic else 1
+            try:
+                solver.solve(steps, target=typed.loading.target)   # progress: the observer's bar
+            except SolveFailed as exc:
+                converged, failure = False, exc
+                say(f"STOPPED: {exc}")
+            if use_state and converged:
+                states.save(key, solver.state(), comm, state_dir)
+                gravity_state = {"source": "solved and stored", "key": key}
+        if converged and experiment is not None:
+            experiment = _experiment_phase(solver, experiment, say)
+    except interruptions as exc:
+        # Ctrl-C or SIGTERM: back to the last converged state, which is written, marked
+        # interrupted (never cached as a finished run: model.runs.cache)
+        solver.restore()
+        converged = False
+        interrupted = {"signal": "SIGINT" if isinstance(exc, KeyboardInterrupt) else "SIGTERM",
+                       "where": where_stopped(construction, solver)}
+        say(f"INTERRUPTED ({interrupted['signal']}) {interrupted['where']}")
 
-    if experiment is not None and "measure" in experiment:   # gravity stopped: no experiment was made
-        experiment.pop("measure")
-        experiment.pop("surface_height", None)
-        experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
-                           "failure": "not made: the gravity solve did not converge"})
     observer.finish()
-    equilibrium = _equilibrium(solver, problem.mesh_spec.half)
+    state_text = ("the final state" if converged else
+                  f"the last converged state, {where_stopped(construction, solver)}")
+    equilibrium = _equilibrium(solver, problem.mesh_spec.half, state_text)
+    if layered and not converged and construction.get("layer_load_factor_reached") == 0.0:
+        # stopped at a layer's first increment: the last converged solve ended the layer before
+        equilibrium = construction.get("_equilibrium") or equilibrium
     point_fraction = float(solver.global_mean(solver.plastic_n))   # collective: every rank
     area_fraction = _plastic_area_fraction(solver)                  # collective
     outputs = typed.outputs
@@ -486,9 +564,19 @@ def run_scene(scene: dict, out_dir: pathlib.Path | None = None, log=None, progre
             "plastic_fraction": area_fraction,
             "equilibrium": equilibrium,
             "experiment": experiment,
+            "interrupted": interrupted,
             "wedge": (_explain_wedge(_wedge_check(typed, data, converged)) if want_wedge else
                       {"skipped": "not requested (outputs.wedge = false), elastic, or an experiment after gravity"}),
         })
+        if layered:   # a pour's progress, and its steps labelled by layer
+            summary["load_factor_reached"] = pour_progress(construction)
+            _label_layer_steps(summary["steps"], construction)
+            if summary["failure"] is not None:
+                summary["failure"].update({"load_factor_reached": summary["load_factor_reached"],
+                                           "layer": construction["layer_in_progress"],
+                                           "layer_load_factor_reached": construction["layer_load_factor_reached"]})
+            construction.pop("layer_steps")
+            construction.pop("_equilibrium", None)
         summary["fields"] = FIELD_MEANINGS
     arrays = None
     if comm.rank == 0 and outputs.stress_qp:

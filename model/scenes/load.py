@@ -27,8 +27,9 @@ def scene_path(name_or_path: str) -> pathlib.Path:
         return candidate
     path = SCENE_DIR / f"{name_or_path}.toml"
     if not path.is_file():
-        known = ", ".join(sorted(p.stem for p in SCENE_DIR.glob("*.toml")))
-        raise SceneError(f"unknown scene {name_or_path!r} (known: {known})")
+        names = available_scenes()
+        raise SceneError(f"unknown scene {name_or_path!r}{did_you_mean(name_or_path, names)} "
+                         f"(known: {', '.join(names)})")
     return path
 
 
