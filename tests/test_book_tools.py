@@ -164,3 +164,35 @@ def test_typed_numbers_fail_the_book(tmp_path):
     assert run(html) == 1
     (tmp_path / "book" / "01-chapter.md").write_text(SOURCE)
     assert run(html) == 0
+
+
+OUTPUT = '<div class="cell_output docutils container"><div class="output stderr highlight-myst-ansi"><pre>{}</pre></div></div>'
+
+
+@pytest.mark.parametrize("body", ["<p>extrapolated limit, nan%</p>", "<td>NaN</td>", "<p>F_c = inf</p>",
+                                  "<p>a ratio of -inf here</p>", OUTPUT.format("nan")])
+def test_a_non_finite_number_shown_fails(tmp_path, capsys, body):
+    html = make_book(tmp_path, FIGURE + body)
+    assert run(html) == 1
+    assert "non-finite number" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("body", [
+    "<p>K tends to \\(\\infty\\) and the infinite slope; a nano-scale remark; Nancy</p>",
+    '<div class="cell_input docutils container"><pre>x = np.nan if a else math.inf</pre></div>',
+    "<p>information, inference, finance</p>"])
+def test_words_and_code_inputs_are_not_non_finite_numbers(tmp_path, body):
+    html = make_book(tmp_path, FIGURE + body)
+    assert run(html) == 0
+
+
+def test_a_python_warning_in_an_output_fails(tmp_path, capsys):
+    warning = "/x.py:3: RuntimeWarning: invalid value encountered in scalar divide\n  r = a / b"
+    html = make_book(tmp_path, FIGURE + OUTPUT.format(warning))
+    assert run(html) == 1
+    assert "Python warning in a cell output: RuntimeWarning:" in capsys.readouterr().out
+
+
+def test_the_word_warning_in_prose_is_fine(tmp_path):
+    html = make_book(tmp_path, FIGURE + "<p>VTK's Warning: a message we quote in prose is not an output</p>")
+    assert run(html) == 0

@@ -12,6 +12,11 @@ For every page of the table of contents (the root and the chapters) it checks th
 * no error output: no element whose class contains ``error`` or ``traceback`` inside a
   cell output, no element with a class containing ``traceback`` anywhere, and no text
   ``Traceback`` anywhere in the page body;
+* no non-finite number shown: no ``nan``, ``NaN``, ``inf`` or ``-inf`` as a word in the
+  page's text outside code-cell inputs (a stopped run or a division by zero that reached
+  a table, a sentence or a figure's glued caption);
+* no Python warning in a cell's output (``SomethingWarning:`` in an output, e.g. numpy's
+  ``RuntimeWarning: invalid value encountered``);
 * every chapter (the pages under ``chapters:`` in the toc; the root page and the references
   page are exempt) has at
   least one figure: a ``<figure>`` holding an ``<img>`` that resolves, with a caption;
@@ -92,6 +97,8 @@ class _PageParser(html.parser.HTMLParser):
         self.error_elements = []  # descriptions
         self.stderr_outputs = 0
         self.text = []
+        self.shown_text = []     # the text outside code-cell inputs
+        self.output_text = []    # the text inside cell outputs
         self._in_script = 0
 
     def _inside(self, predicate):
@@ -138,6 +145,16 @@ class _PageParser(html.parser.HTMLParser):
     def handle_data(self, data):
         if not self._in_script:
             self.text.append(data)
+            if not self._inside(lambda t, c: "cell_input" in c):
+                self.shown_text.append(data)
+            if self._inside(lambda t, c: any(x in ("cell_output", "output") for x in c)):
+                self.output_text.append(data)
+
+
+#: a non-finite number as a word (nan, NaN, inf, -inf, Infinity), not a part of one
+NON_FINITE = re.compile(r"(?<![\\\w.])-?(nan|NaN|NAN|inf|Inf|Infinity)(?![\w(])")
+#: a Python warning's category at the start of its message
+WARNING = re.compile(r"\b[A-Z]\w*Warning: ")
 
 
 def _resolves(src: str, page: pathlib.Path) -> bool:
@@ -170,6 +187,12 @@ def inspect_page(path: pathlib.Path, chapter: bool) -> PageReport:
         report.problems.append(f"error output: {element}")
     if "Traceback" in "".join(parser.text):
         report.problems.append("error output: the text 'Traceback' appears on the page")
+    shown = " ".join(parser.shown_text)
+    for match in sorted({m.group(0) for m in NON_FINITE.finditer(shown)}):
+        where = shown[max(0, shown.find(match) - 40): shown.find(match) + 40].replace("\n", " ")
+        report.problems.append(f"non-finite number {match!r} shown: ...{where}...")
+    for match in sorted({m.group(0) for m in WARNING.finditer(" ".join(parser.output_text))}):
+        report.problems.append(f"Python warning in a cell output: {match.strip()}")
     good = [f for f in parser.figures if f["caption"] and any(_resolves(s, path) for s in f["imgs"])]
     report.figures = len(good)
     if chapter and not good:

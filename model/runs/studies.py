@@ -111,7 +111,7 @@ def pour_row(folder) -> dict:
     return {
         "converged": summary["converged"],
         "failure": (summary.get("failure") or {}).get("message"),
-        "layers": len(construction.get("layers", [])) or 1,
+        "layers": construction.get("layers_planned") or 1,   # N of a pour (stopped or not), 1 switch-on
         "cells": summary["mesh"]["cells"],
         "time_s": summary["timing_s"]["run_total"],
         "newton_iterations": summary["newton_iterations_total"],
