@@ -25,8 +25,9 @@ TODAY = {"linear_solver": "mumps", "line_search": "residual", "homogeneous_scali
 _MESHES = {}
 
 
-def _solve(scene, *overrides, **settings):
-    """A coarse solve; the mesh is read once per scene and overrides (one partition under
+def _solve(scene, *overrides, today=True, **settings):
+    """A coarse solve (``today``: with the loop's configuration TODAY; else the scene's own
+    [solver] settings); the mesh is read once per scene and overrides (one partition under
     MPI, so that two solves compare point by point)."""
     from meshes.pile import pile_msh_path
     from model.fem import ElastoplasticSolver
@@ -41,7 +42,7 @@ def _solve(scene, *overrides, **settings):
     domain, _, facet_tags = _MESHES[key]
     solver = ElastoplasticSolver(domain, facet_tags, problem.material, list(problem.supports),
                                  unit_weight=problem.unit_weight, degree=problem.degree,
-                                 settings=dataclasses.replace(problem.newton, **{**TODAY, **settings}))
+                                 settings=dataclasses.replace(problem.newton, **{**(TODAY if today else {}), **settings}))
     solver.solve(problem.steps)
     return solver
 
@@ -83,13 +84,16 @@ def test_a_petsc_line_search_reaches_the_same_solution():
     assert np.abs(bt.stress_n - loop.stress_n).max() <= 1e-7 * scale
 
 
-@pytest.mark.parametrize("options, match", [({"snes_linesearch_typ e": "bt"}, "petsc option"),
-                                            ({"foo_bar": 1}, "petsc option"),
-                                            ({"ksp_rtol": float("nan")}, "not a string")])
+@pytest.mark.parametrize("options, match", [({"snes_linesearch_typ e": "bt"}, "'snes_linesearch_typ e': only"),
+                                            ({"foo_bar": 1}, "'foo_bar': only"),
+                                            ({"ksp_rtol": float("nan")}, "not a string"),
+                                            ({"-ksp_type": "cg", "ksp_type": "gmres"}, "given twice")])
 def test_bad_petsc_options_are_refused(options, match):
     from model.fem import NewtonSettings
-    with pytest.raises(ValueError, match=match):
-        NewtonSettings(nonlinear_solver="snes", petsc_options=options)
+    from model.fem.newton import PetscOptionError
+    for nonlinear_solver in ("snes", "newton"):   # (the names and values are checked whatever the driver)
+        with pytest.raises(PetscOptionError, match=match):
+            NewtonSettings(nonlinear_solver=nonlinear_solver, petsc_options=options)
     with pytest.raises(ValueError, match="nonlinear_solver"):
         NewtonSettings(nonlinear_solver="petsc")
 
@@ -102,16 +106,18 @@ def test_scene_petsc_options_need_snes():
     with pytest.raises(SceneError, match="petsc_options"):
         load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                  "solver.petsc_options={foo=1}"])
-    with pytest.raises(SceneError, match="mumps-reuse"):   # (the loop's own linear solver)
-        load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps-reuse"])
     with pytest.raises(SceneError, match="jacobian_shift"):   # (the loop's own Levenberg-Marquardt shift)
         load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                  "solver.jacobian_shift=0.01"])
+    from model.runs.pile_problem import problem_from_scene
     scene = load_scene("at-repose", ["solver.nonlinear_solver=snes", "solver.linear_solver=mumps",
                                      'solver.petsc_options={"-snes_linesearch_type"="bt"}'])
-    from model.runs.pile_problem import problem_from_scene
     newton = problem_from_scene(scene).newton
     assert newton.nonlinear_solver == "snes" and newton.petsc_options == {"snes_linesearch_type": "bt"}
+    # the shipped scenes' own linear solver (the reused factorisation) with snes: accepted as it is
+    for name in ("below-repose", "at-repose"):
+        newton = problem_from_scene(load_scene(name, ["solver.nonlinear_solver=snes"])).newton
+        assert newton.nonlinear_solver == "snes" and newton.linear_solver == "mumps-reuse"
 
 
 def test_the_scene_schema_and_the_solver_agree_on_the_choices():
@@ -147,3 +153,137 @@ def test_snes_pours_in_layers_like_the_loop(run_scene_coarse):
     assert [s["iterations"] for s in snes.summary["steps"]] == [s["iterations"] for s in loop.summary["steps"]]
     scale = np.abs(loop.qp["stress"]).max()
     assert np.abs(snes.qp["stress"] - loop.qp["stress"]).max() <= 1e-10 * scale
+
+
+# ------------------------------------------------------- the shipped scenes' own settings through SNES
+@pytest.mark.parametrize("scene, overrides", [("below-repose", ()), ("at-repose", ()),
+                                              ("below-repose", ("material.cohesion=0.02",))])
+def test_snes_reproduces_the_loop_with_the_scenes_reused_factorisation(scene, overrides):
+    """The scenes' [solver] as shipped (linear_solver = mumps-reuse with block low-rank
+    factors, the merit line search, the scaled start, the apex tangent): SNES solves with
+    the system's own reused factorisation (a KSP of type "python") and the merit search as
+    its pre-check, and makes the loop's iterations, linear solves and factorisations, bit
+    for bit in serial (c = 0.02: the elastic jump's exact solve shares the factors)."""
+    loop = _solve(scene, *overrides, today=False)
+    snes = _solve(scene, *overrides, today=False, nonlinear_solver="snes")
+    assert loop.settings.linear_solver == "mumps-reuse" and loop.settings.blr_tolerance > 0
+    assert loop.settings.line_search == "merit" and snes.linear.reused is not None
+    assert [s.iterations for s in snes.steps] == [s.iterations for s in loop.steps]
+    assert snes.line_search_steps == loop.line_search_steps
+    assert snes.linear.history == loop.linear.history   # (Krylov iterations of every solve)
+    assert snes.linear.reused.factorisations == loop.linear.reused.factorisations
+    assert snes.linear.reused.krylov == loop.linear.reused.krylov
+    assert snes.counters.residual_assemblies == loop.counters.residual_assemblies
+    if loop.comm.size == 1:
+        assert [s.residual_norms for s in snes.steps] == [s.residual_norms for s in loop.steps]
+        assert np.array_equal(snes.u.x.array, loop.u.x.array) and np.array_equal(snes.stress_n, loop.stress_n)
+    else:
+        assert np.abs(snes.stress_n - loop.stress_n).max() <= 1e-10 * np.abs(loop.stress_n).max()
+
+
+# ------------------------------------------------------------------ options as PETSc reads them
+def test_petsc_booleans_true_is_a_bare_flag_and_false_is_petscs_false():
+    """true: an empty-valued option (PETSc's "on" for booleans and viewers alike; "true"
+    made -snes_monitor stop inside PETSc on "Unsupported viewer true"); false: PETSc's
+    false for a boolean, left out for a viewer flag (which has no false value)."""
+    from model.fem import NewtonSettings
+    s = NewtonSettings(nonlinear_solver="snes", petsc_options={"snes_monitor": True, "ksp_initial_guess_nonzero": False,
+                                                               "snes_view": False, "snes_ksp_ew": True})
+    assert s.petsc_options == {"snes_monitor": "", "ksp_initial_guess_nonzero": "false", "snes_ksp_ew": ""}
+    # idempotent: settings made again from checked options (dataclasses.replace) keep them
+    assert dataclasses.replace(s, max_iterations=5).petsc_options == s.petsc_options
+
+
+@pytest.mark.parametrize("monitor, ew", [(True, False), (False, True)])
+def test_petsc_booleans_reach_a_real_solve(capfd, monitor, ew):
+    solver = _solve("at-repose", nonlinear_solver="snes", petsc_options={"snes_monitor": monitor, "snes_ksp_ew": ew})
+    assert solver.steps[-1].converged and solver.reached_load_factor == 1.0
+    out = capfd.readouterr().out
+    assert ("SNES Function norm" in out) == monitor
+    assert solver._snes_driver.snes.getUseEW() == ew
+
+
+@pytest.mark.parametrize("linear_solver, options, fragments", [
+    ("mumps", {"ksp_tpye": "gmres"}, ("PETSc did not use ksp_tpye", "linear_solver 'mumps'")),
+    ("mumps", {"snes_linesearch_type": "bt", "snes_linesearch_ordr": 2}, ("did not use snes_linesearch_ordr",)),
+    ("mumps", {"pc_gamg_threshold": 0.01}, ("did not use pc_gamg_threshold",)),   # (LU reads no GAMG option)
+    ("mumps", {"ksp_type": "foo"}, ("ksp_type = 'foo'", "Unable to find requested KSP type foo")),
+    ("gmres-gamg", {"ksp_rtol": "abc"}, ("ksp_rtol = 'abc'", "no numeric value")),
+    ("mumps", {"snes_monitor": "ascii:monitor.txt"}, ("snes_monitor = 'ascii:monitor.txt'", "viewer flag")),
+    ("mumps", {"ksp_view": "foo"}, ("ksp_view = 'foo'", "viewer flag")),
+    ("mumps", {"snes_lag_jacobian": True}, ("snes_lag_jacobian = true", "not as an on/off flag")),   # (an integer)
+    ("mumps", {"ksp_initial_guess_nonzero": True}, ("ksp_initial_guess_nonzero", "Richardson")),   # (preonly)
+    ("mumps", {"snes_rtol": 1e-3}, ("snes_rtol", "solver.rtol")),
+    ("mumps", {"snes_max_it": 3}, ("snes_max_it", "solver.max_iterations")),
+    ("mumps-reuse", {"ksp_type": "gmres"}, ("ksp_type", "mumps-reuse", "linear_solver = 'mumps'")),
+    ("mumps-reuse", {"mat_mumps_icntl_14": 50}, ("mat_mumps_icntl_14", "mumps-reuse")),
+])
+def test_an_option_petsc_does_not_use_or_refuses_is_named_before_any_meshing(linear_solver, options, fragments):
+    from model.fem import NewtonSettings
+    from model.fem.newton import PetscOptionError
+    with pytest.raises(PetscOptionError) as info:
+        NewtonSettings(nonlinear_solver="snes", linear_solver=linear_solver, petsc_options=options)
+    message = str(info.value)
+    assert message.startswith("solver.petsc_options: ") and "\n" not in message
+    for fragment in fragments:
+        assert fragment in message
+
+
+@pytest.mark.parametrize("linear_solver, options", [
+    ("gmres-gamg", {"pc_gamg_threshold": 0.01}),
+    ("mumps", {"mat_mumps_icntl_14": 50}),                 # (read when MUMPS factorises)
+    ("mumps", {"snes_converged_reason": True}),            # (read at the end of a solve)
+    ("mumps", {"ksp_type": "fgmres", "snes_lag_preconditioner": 3, "snes_ksp_ew": True, "ksp_max_it": 30}),
+    ("mumps-reuse", {"snes_linesearch_type": "bt", "snes_linesearch_order": 2}),
+    ("mumps-ldlt", {"snes_linesearch_type": "cp"}),
+])
+def test_options_petsc_uses_are_accepted(linear_solver, options):
+    from model.fem import NewtonSettings
+    NewtonSettings(nonlinear_solver="snes", linear_solver=linear_solver, petsc_options=options)
+
+
+def test_a_refused_viewer_value_leaves_later_views_working():
+    """A bad viewer value never reaches PETSc (inside PetscObjectViewFromOptions it would
+    leave PETSc's re-entrance guard set, and every later -*_view of the process unread)."""
+    from model.fem import NewtonSettings
+    from model.fem.newton import PetscOptionError
+    for bad in ({"ksp_view": "foo"}, {"snes_view": "false "}):
+        with pytest.raises(PetscOptionError):
+            NewtonSettings(nonlinear_solver="snes", petsc_options=bad)
+    NewtonSettings(nonlinear_solver="snes", petsc_options={"snes_view": False})
+    for name in ("ksp_view", "snes_view"):
+        assert NewtonSettings(nonlinear_solver="snes", petsc_options={name: True}).petsc_options == {name: ""}
+
+
+def test_the_check_prints_nothing(capfd):
+    from model.fem import NewtonSettings
+    NewtonSettings(nonlinear_solver="snes", petsc_options={"snes_monitor": True, "snes_view": True,
+                                                           "ksp_converged_reason": True})
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_the_real_snes_uses_every_option_the_check_accepted():
+    """The check's probe stands for the real SNES: after a real solve, PETSc's database
+    records every option of the scene as used under the real solver's prefix."""
+    from model.fem.petsc_options import used_options
+    options = {"snes_linesearch_type": "bt", "snes_linesearch_order": 2, "mat_mumps_icntl_14": 50,
+               "snes_ksp_ew": False}
+    solver = _solve("at-repose", nonlinear_solver="snes", petsc_options=options)
+    assert solver.steps[-1].converged
+    driver = solver._snes_driver
+    assert used_options(driver.prefix, options) == {name: True for name in options}
+
+
+def test_an_unused_option_stops_the_snes_before_its_first_iteration():
+    """Options that bypass NewtonSettings (set on the settings object afterwards) are
+    checked again when the SNES is built: PetscOptionError after its set-up, before any
+    residual of the solve is assembled."""
+    from model.fem.newton import PetscOptionError
+    solver = _solve("at-repose", "loading.steps=1")
+    settings = dataclasses.replace(solver.settings, nonlinear_solver="snes")
+    settings.petsc_options = {"ksp_tpye": "gmres"}
+    before = solver.counters.residual_assemblies
+    with pytest.raises(PetscOptionError, match="did not use ksp_tpye"):
+        solver.newton(1.0, settings=settings)
+    assert solver.counters.residual_assemblies == before

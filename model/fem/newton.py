@@ -20,6 +20,7 @@ import dataclasses
 import math
 from typing import Protocol
 
+import model.fem.petsc_options as petsc_options
 from model.fem.line_search import energy_line_search, merit_line_search, residual_line_search
 from model.fem.timing import timed
 
@@ -29,24 +30,19 @@ NONLINEAR_SOLVERS = ("newton", "snes")
 #: when the plain Newton attempts put apex_jacobian_stiffness C in the Jacobian at apex points
 APEX_TANGENTS = ("never", "on-failure", "always")
 #: the option prefixes a scene may pass (``solver.petsc_options``), without the leading "-"
-OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_mumps_")
+OPTION_PREFIXES = petsc_options.OPTION_PREFIXES
+PetscOptionError = petsc_options.PetscOptionError
 
 
-def check_petsc_options(options) -> dict:
-    """``{name without "-": value as text}``; ValueError naming the first bad entry."""
-    out = {}
-    for key, value in dict(options).items():
-        name = str(key).lstrip("-")
-        if not name.startswith(OPTION_PREFIXES) or not name.replace("_", "").isalnum():
-            raise ValueError(f"petsc option {key!r}: only {', '.join('-' + p + '*' for p in OPTION_PREFIXES)} "
-                             f"options are passed to the solver")
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        elif not isinstance(value, (str, int, float)) or (isinstance(value, float) and not math.isfinite(value)):
-            raise ValueError(f"petsc option {key!r}: value {value!r} is not a string, integer, finite number "
-                             f"or boolean")
-        out[name] = str(value)
-    return out
+def check_petsc_options(options, linear_solver: str | None = None) -> dict:
+    """``{name without "-": value as the SNES sets it}`` (``petsc_options.option_texts``:
+    ``true`` an empty value, ``false`` PETSc's false); with ``linear_solver`` also checked by
+    PETSc on the SNES of that linear solver (``petsc_options.checked_options``: every option
+    used, every value accepted). Raises :class:`PetscOptionError` (a ValueError) naming the
+    first bad entry."""
+    if linear_solver is None:
+        return petsc_options.option_texts(options)
+    return petsc_options.checked_options(options, linear_solver)
 
 
 @dataclasses.dataclass
@@ -120,7 +116,9 @@ class NewtonSettings:
         if self.nonlinear_solver not in NONLINEAR_SOLVERS:
             raise ValueError(f"nonlinear_solver must be one of {', '.join(NONLINEAR_SOLVERS)}, "
                              f"got {self.nonlinear_solver!r}")
-        self.petsc_options = check_petsc_options(self.petsc_options)
+        # (with snes, PETSc itself checks them, before any meshing: petsc_options.checked_options)
+        self.petsc_options = check_petsc_options(
+            self.petsc_options, self.linear_solver if self.nonlinear_solver == "snes" else None)
         # (a factor <= 1 would repeat the same beta for ever)
         if not (self.viscous_growth > 1.0 and self.viscous_min_growth > 1.0):
             raise ValueError(f"viscous_growth ({self.viscous_growth}) and viscous_min_growth "

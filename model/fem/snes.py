@@ -11,15 +11,29 @@ same :class:`~model.fem.newton.NonlinearSystem`:
 * convergence: ``newton.stop_reason`` (||F|| <= atol + rtol ||F_ext||, divergence, stall,
   iteration cap) through ``SNES.setConvergenceTest``; the reason is kept as text.
 
+The linear solve is the loop's: the KSP of ``linear.configure_ksp`` for the direct and
+GAMG solvers, and for ``linear_solver = "mumps-reuse"`` the system's own reused MUMPS
+factorisation (``system.linear.reused``, ``factor_reuse.ReusedFactorisation``: FGMRES on
+the last factors, renewed when they no longer serve, block low-rank with
+``blr_tolerance``), the very object the loop uses, through a KSP of type "python"
+(``petsc_options.ReusedFactorisationKSP``); a failed solve is PETSc's failed linear solve.
+As in the loop, a non-symmetric tangent (psi < phi) factorises each iteration instead.
+
 The named configuration :data:`PROJECT_CONFIGURATION` reproduces the project's loop bit
 for bit (on one rank; on several, MUMPS's own factorisation is not reproducible in the last
-bits, so two runs of the loop differ as much): line search ``basic`` (x_new = x - y) with the loop's own line search (by default
+bits, so two runs of the loop differ as much), with every linear solver, the reused
+factorisation included: line search ``basic`` (x_new = x - y) with the loop's own line search (by default
 ``newton.backtracking_line_search``: alpha = 1, 1/2, ... until ||R|| <= (1 - 1e-4 alpha)
 ||R_before||, the same function on the same vectors) as the line-search pre-check, which
 hands PETSc the accepted trial as x with y = 0; the trial's residual is reused, so an iteration costs
 what it costs in the project's loop. Any ``-snes_*``, ``-ksp_*``, ``-pc_*`` or ``-mat_mumps_*`` option of
 ``NewtonSettings.petsc_options`` is applied on top (``snes_linesearch_type`` other than
-basic switches the project's pre-check off and uses PETSc's line search, e.g. bt, cp, l2).
+basic switches the project's pre-check off and uses PETSc's line search, e.g. bt, cp, l2),
+after PETSc itself has checked that it uses every one (``petsc_options.checked_options``:
+the same SNES, built by the same ``petsc_options.build_snes``, set up and run on a small
+system; an option PETSc did not use or refused raises ``PetscOptionError``, in
+``NewtonSettings`` and again here, before the SNES's first iteration; booleans as PETSc
+reads them).
 """
 from __future__ import annotations
 
@@ -29,11 +43,11 @@ import time
 import numpy as np
 from petsc4py import PETSc
 
-from model.fem.linear import configure_ksp
-from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, check_petsc_options, stop_reason
+from model.fem.newton import NewtonResult, NewtonSettings, backtracking_line_search, stop_reason
+from model.fem.petsc_options import PROJECT_CONFIGURATION, PetscOptionError, build_snes, checked_options, \
+    clear_options
 
-#: the options of the named configuration that reproduces the project's own Newton loop
-PROJECT_CONFIGURATION = {"snes_type": "newtonls", "snes_linesearch_type": "basic"}
+__all__ = ["SnesNewton", "PROJECT_CONFIGURATION", "PetscOptionError"]
 _ids = itertools.count()
 
 
@@ -42,8 +56,13 @@ class SnesNewton:
 
     def __init__(self, system, comm, A, b, kind: str, null_pivots: bool, options: dict, timings, counters):
         self.system, self.A, self.b, self.timings, self.counters = system, A, b, timings, counters
-        self.comm, self.kind, self.null_pivots = comm, kind, null_pivots
-        self.options = {**PROJECT_CONFIGURATION, **check_petsc_options(options)}
+        self.comm, self.null_pivots = comm, null_pivots
+        # "mumps-reuse": the system's reused factorisation, the loop's own (None when the
+        # system factorises each iteration: a non-symmetric tangent, as linear_solver_for)
+        self.reused = getattr(system.linear, "reused", None) if kind == "mumps-reuse" else None
+        self.kind = "mumps" if kind == "mumps-reuse" and self.reused is None else kind
+        # (PETSc's own check; PetscOptionError naming an option it did not use or refused)
+        self.options = {**PROJECT_CONFIGURATION, **checked_options(options, kind)}
         self.project_line_search = self.options["snes_linesearch_type"] == "basic"
         self.prefix = f"sandpile_{next(_ids)}_"
         self.F = b.duplicate()
@@ -51,26 +70,11 @@ class SnesNewton:
         self.snes = self._build()
 
     def _build(self):
-        """A SNES with the callbacks, the linear solver of the settings and the options."""
-        snes = PETSc.SNES().create(self.comm)
-        snes.setOptionsPrefix(self.prefix)
-        snes.setFunction(self._residual, self.F)
-        snes.setJacobian(self._jacobian, self.A)
-        snes.setConvergenceTest(self._converged)
-        ksp = snes.getKSP()
-        ksp.setOperators(self.A)   # (MUMPS's null-pivot options need the operator first)
-        configure_ksp(ksp, self.kind, self.null_pivots)
-        if self.project_line_search:
-            snes.setLineSearchPreCheck(self._precheck)
-        # (kept in the database under this solver's own prefix: MUMPS reads its options
-        # when it factorises, and a rebuilt SNES reads them again)
-        db = PETSc.Options()
-        for name, value in self.options.items():
-            db[self.prefix + name] = value
-        snes.setFromOptions()
-        snes.setTolerances(max_it=1000)
-        snes.setMaxFunctionEvaluations(10 ** 9)
-        return snes
+        """A SNES with the callbacks, the linear solver of the settings and the options
+        (``petsc_options.build_snes``, the build PETSc's check of the options made)."""
+        return build_snes(self.comm, self.prefix, self.A, self.F, self.kind, self.null_pivots, self.options,
+                          residual=self._residual, jacobian=self._jacobian, converged=self._converged,
+                          precheck=self._precheck, reused=self.reused, history=self.system.linear.history)
 
     # ------------------------------------------------------------------ solve
     def solve(self, load: str, load_factor: float, mode, settings: NewtonSettings, *, restart: bool = True,
@@ -144,12 +148,16 @@ class SnesNewton:
         is reused by the residual callback."""
         t0 = time.perf_counter()
         run, system = self.run, self.system
-        ksp = self.snes.getKSP()   # (the linear solve just made: the same record as the loop's)
-        system.linear.history.append((ksp.getIterationNumber(), int(ksp.getConvergedReason())))
+        if self.reused is None:   # (the linear solve just made: the same record as the loop's; the
+            ksp = self.snes.getKSP()   # reused factorisation's KSP records its own)
+            system.linear.history.append((ksp.getIterationNumber(), int(ksp.getConvergedReason())))
         du = system.du
         y.copy(du)
         du.scale(-1.0)
         self._sync_u(x)
+        # (b = -R(x), as the loop's solve_linear leaves it: the merit and energy searches read
+        # their slope at alpha = 0 from it, -b . du)
+        self.b.scale(-1.0)
         _, taken = run["line_search"](system, run["mode"], run["norms"][-1], run["settings"].line_search_max)
         if run["alphas"] is not None:
             run["alphas"].append(taken)
@@ -173,7 +181,9 @@ class SnesNewton:
                 else PETSc.SNES.ConvergedReason.DIVERGED_DTOL)
 
     def destroy(self) -> None:
+        """The SNES and its options (the reused factorisation is the system's: kept)."""
         self.snes.destroy()
+        clear_options(self.prefix, self.options)
 
 
 def _snes_reason(code: int) -> str:

@@ -251,9 +251,6 @@ def _cross_checks(scene: dict) -> None:
     if scene["solver"].get("nonlinear_solver", "newton") == "snes" and scene["solver"].get("jacobian_shift", 0.0):
         raise SceneError("solver.jacobian_shift: the Levenberg-Marquardt shift is applied by the project's Newton "
                          "loop only; with solver.nonlinear_solver = 'snes' keep it 0")
-    if scene["solver"].get("nonlinear_solver", "newton") == "snes" and scene["solver"]["linear_solver"] == "mumps-reuse":
-        raise SceneError("solver.linear_solver = 'mumps-reuse' is the project's Newton loop's; with "
-                         "solver.nonlinear_solver = 'snes' use mumps (and reuse factors through solver.petsc_options)")
     if material["dilatancy_deg"] > material["friction_deg"]:
         raise SceneError(f"material.dilatancy_deg = {material['dilatancy_deg']!r}: must not exceed "
                          f"material.friction_deg = {material['friction_deg']!r}")
