@@ -323,17 +323,19 @@ class PileMeshSpec:
         g = float(self.grading_length) * H
         n = _TRI_PER_H2 * self.area / h**2
         for kind, a in self._size_ramps():
-            k = (h - a) / g
+            # 1 / k, k = (h - a) / g the ramp's slope: a tiny grading length makes k
+            # overflow (k**2 raised OverflowError for g = 1e-300 H); its inverse underflows to 0
+            inverse_slope = g / (h - a)
             if kind == "apex":
                 theta = math.atan2(L, H) * (1 if self.half else 2)  # apex angle
-                n += _TRI_PER_H2 * theta / k**2 * (math.log(h / a) + a / h - 1.0)
+                n += _TRI_PER_H2 * theta * inverse_slope * inverse_slope * (math.log(h / a) + a / h - 1.0)
             else:
                 length = (
                     self.flank_length * (1 if self.half else 2)
                     if kind == "surface"
                     else self.base_length
                 )
-                n += _TRI_PER_H2 * length / k * (1.0 / a - 1.0 / h)
+                n += _TRI_PER_H2 * length * inverse_slope * (1.0 / a - 1.0 / h)
         return n + 2 * self.base_segments
 
     # --------------------------------------------------------------------- cache
