@@ -127,7 +127,92 @@ def validate(data: dict) -> dict:
             scene[top][key] = item
     _cross_checks(scene)
     _effect_checks(scene, explicit)
+    _magnitude_checks(scene)
     return scene
+
+
+#: the magnitudes a solve's double-precision arithmetic handles with room to spare (the return
+#: map squares stresses: 1e100 squared is 1e200; a stiffness of 1e308 is already infinite)
+MAGNITUDES = (1e-100, 1e100)
+#: Newton's absolute tolerance may be at most this share of the load's scale: above it the
+#: unloaded state (||R|| = ||F_ext||) can pass the convergence test ||R|| <= atol + rtol ||F_ext||
+ATOL_SHARE = 1e-6
+#: the smallest relative residual double precision reaches (solver.rtol below it needs an atol)
+RTOL_FLOOR = 1e-15
+
+
+def _magnitude_checks(scene: dict) -> None:
+    """Values each in its range can still leave a solve nothing to compute or nothing
+    computable: refused here, naming the key. Every stress-like number within
+    :data:`MAGNITUDES`; Newton's absolute tolerance small against the load (else the
+    unloaded state is "converged"); a relative tolerance double precision can reach; no zero
+    load; a load ramped to collapse that can collapse."""
+    lo, hi = MAGNITUDES
+    material, loading, solver, geometry = scene["material"], scene["loading"], scene["solver"], scene["geometry"]
+    why = "the range this model's double-precision arithmetic handles (stresses are squared)"
+
+    def window(key: str, value: float) -> None:
+        if value != 0 and not lo <= abs(value) <= hi:
+            raise SceneError(f"{key} = {value!r}: outside [{lo:g}, {hi:g}] in magnitude, {why}")
+
+    mode = loading.get("mode", "steps")
+    factor_name = "initial_factor" if mode == "ramp-to-collapse" else "target"
+    factor = loading.get(factor_name, 1.0)
+    window("material.E", material["E"])
+    window("material.cohesion", material["cohesion"])
+    window("loading.unit_weight", loading["unit_weight"])
+    window(f"loading.{factor_name}", factor)
+    for key in ("force",):
+        if key in scene.get("probe", {}):
+            window(f"probe.{key}", scene["probe"][key])
+    for key in ("force", "displacement"):
+        if key in scene.get("basal_segment", {}):
+            window(f"basal_segment.{key}", scene["basal_segment"][key])
+    for name, load in scene.get("loads", {}).items():
+        for kind, amount in load.items():
+            values = amount if isinstance(amount, list) else [amount]
+            if not any(values):   # (a zero traction is a free boundary; its form would be empty)
+                raise SceneError(f"loads.{name}.{kind} = {amount!r}: a zero load (give it a value, or make its "
+                                 "boundary groups 'free')")
+            for value in values:
+                window(f"loads.{name}.{kind}", value)
+    pile = "domain" not in scene
+    weight = loading["unit_weight"] if "gravity" in scene["effects"] else 0.0
+    if pile and weight:
+        stress = weight * geometry["height"] * factor
+        if not lo <= stress <= hi:
+            raise SceneError(f"loading.unit_weight = {weight!r}, geometry.height = {geometry['height']!r}, "
+                             f"loading.{factor_name} = {factor!r}: their stress scale {stress:g} is outside "
+                             f"[{lo:g}, {hi:g}], {why}")
+    # Newton's absolute tolerance against the load scale of each load
+    atol = solver["atol"]
+    scales = []
+    if pile and weight:
+        scales.append((f"the pile's weight scale loading.unit_weight x geometry.height^2 x loading.{factor_name}",
+                       weight * geometry["height"] ** 2 * factor))
+    if "probe" in scene:
+        scales.append(("the probe's force probe.force", abs(scene["probe"]["force"])))
+    segment = scene.get("basal_segment", {})
+    if segment.get("control") == "plate" and "displacement" in segment:
+        scales.append(("the plate's force scale material.E x basal_segment.displacement x geometry.height",
+                       material["E"] * segment["displacement"] * geometry["height"]))
+    elif "force" in segment:
+        scales.append(("the segment's force basal_segment.force", segment["force"]))
+    for what, scale in scales:
+        if atol > ATOL_SHARE * scale:
+            raise SceneError(f"solver.atol = {atol!r} is not small against {what} = {scale:g}: Newton would accept "
+                             f"the unloaded state as converged (need solver.atol <= {ATOL_SHARE:g} x that; lower "
+                             "solver.atol or raise the load)")
+    if solver["rtol"] < RTOL_FLOOR and atol == 0:
+        raise SceneError(f"solver.rtol = {solver['rtol']!r} with solver.atol = 0: below the {RTOL_FLOOR:g} that double "
+                         "precision reaches, Newton would never converge (raise solver.rtol or give solver.atol)")
+    if mode == "ramp-to-collapse":
+        target = loading.get("collapse_load", "gravity")
+        if target == "gravity" and material["cohesion"] == 0:
+            raise SceneError("loading.mode = 'ramp-to-collapse' of gravity with material.cohesion = 0: without "
+                             "cohesion the solution is homogeneous of degree 1 in the load (it holds at every "
+                             "factor or at none), so there is no collapse load factor to find (give material.cohesion "
+                             "> 0)")
 
 
 def probe_is_symmetric(probe: dict) -> bool:
