@@ -118,6 +118,17 @@ CASES = [
     # the name is the folder results/<name>: "" would have replaced results/ itself
     ("file-empty-name", "{tmp}/empty-name.toml", [], ("name", "folder name")),
     ("file-dotdot-name", "{tmp}/dotdot-name.toml", [], ("name", "folder name")),
+    # each key in its range, but nothing (meaningful) to compute: model/scenes/checks._magnitude_checks
+    ("E-absurd", "below-repose", ["material.E=1e-300"], ("material.E", "outside [1e-100, 1e+100]")),
+    ("unit-weight-huge", "below-repose", ["loading.unit_weight=1e300"], ("loading.unit_weight", "outside")),
+    # the unloaded state would pass Newton's test: ||F_ext|| <= atol
+    ("load-below-atol", "below-repose", ["loading.unit_weight=1e-50"], ("solver.atol", "weight scale",
+                                                                          "unloaded state")),
+    ("atol-huge", "below-repose", ["solver.atol=1e300"], ("solver.atol", "unloaded state")),
+    ("probe-below-atol", "surface-probe", ["probe.force=1e-9"], ("solver.atol", "probe.force")),
+    ("rtol-unreachable", "below-repose", ["solver.rtol=1e-20", "solver.atol=0"], ("solver.rtol", "double precision")),
+    ("gravity-ramp-cohesionless", "below-repose", ["loading.mode=ramp-to-collapse"],
+     ("ramp-to-collapse", "material.cohesion = 0", "homogeneous")),
 ]
 
 

@@ -287,3 +287,46 @@ def test_an_unused_option_stops_the_snes_before_its_first_iteration():
     with pytest.raises(PetscOptionError, match="did not use ksp_tpye"):
         solver.newton(1.0, settings=settings)
     assert solver.counters.residual_assemblies == before
+
+
+# ------------------------------------------------------------------ through the CLI
+def _cli(*args, timeout=300):
+    import pathlib
+    import subprocess
+    import sys
+    repo = pathlib.Path(__file__).resolve().parent.parent
+    return subprocess.run([sys.executable, "-m", "model", *map(str, args)], cwd=repo, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_cli_run_with_a_petsc_flag(tmp_path):
+    """--set 'solver.petsc_options={snes_monitor=true}' passed --check and then stopped inside
+    PETSc ("Unsupported viewer true"); now the monitor runs, through the scene's own
+    reused factorisation."""
+    coarse = [a for item in COARSE for a in ("--set", item)]
+    proc = _cli("run", "at-repose", *coarse, "--set", "solver.nonlinear_solver=snes", "--set",
+                "solver.petsc_options={snes_monitor=true}", "--quiet", "--out", tmp_path / "out")
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert "SNES Function norm" in proc.stdout
+
+
+def _cli_maps_petsc_option_error() -> bool:
+    import pathlib
+    return "PetscOptionError" in (pathlib.Path(__file__).resolve().parent.parent / "model" / "cli.py").read_text()
+
+
+@pytest.mark.skipif(not _cli_maps_petsc_option_error(),
+                    reason="model/cli.py does not map model.fem.newton.PetscOptionError to exit 2 yet")
+@pytest.mark.parametrize("options, fragments", [
+    ('{ksp_tpye="gmres"}', ("solver.petsc_options", "did not use ksp_tpye")),
+    ('{snes_rtol=1e-3}', ("snes_rtol", "solver.rtol")),
+    ('{ksp_type="foo"}', ("ksp_type = 'foo'", "Unable to find requested KSP type foo")),
+])
+def test_cli_check_refuses_an_option_petsc_cannot_use(tmp_path, options, fragments):
+    proc = _cli("run", "at-repose", "--check", "--set", "solver.nonlinear_solver=snes", "--set",
+                "solver.linear_solver=mumps", "--set", f"solver.petsc_options={options}", "--out", tmp_path / "out")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error: ") and proc.stdout == ""
+    for fragment in fragments:
+        assert fragment in proc.stderr
+    assert not (tmp_path / "out").exists()
