@@ -6,22 +6,24 @@ of :mod:`model.fem.snes` under its own prefix. Three rules keep them from mislea
 * **Booleans as PETSc reads them.** ``true`` is set as an empty-valued option (``-snes_monitor``,
   ``-snes_ksp_ew``: PETSc reads a bare flag as "on", for its booleans and for its viewers
   alike); ``false`` is passed as ``false``, which a PETSc boolean reads as off. A PETSc
-  viewer flag (a monitor, ``-*_view``, ``-*_converged_reason``: an option PETSc reads as a
-  viewer, which the probe below finds out) has no false value (PETSc stops on
+  viewer flag (a monitor, ``-*_view``, ``-*_converged_reason``: an option the probe below
+  finds PETSc reading as a viewer, by its accepting the value "ascii") has no false value (PETSc stops on
   "Unsupported viewer false"): off is its default, so ``false`` there leaves it out, and it
   takes only true or false. Leaving every false out instead would turn ``false`` into
   "default", which is on for the booleans whose default is true.
-* **Every option must be used.** :func:`checked_options` builds the very SNES the solve
-  builds (:func:`build_snes`: the same callbacks' kinds, linear solver, prefix and
-  database), on a system of :data:`PROBE_SIZE` unknowns on ``PETSc.COMM_SELF``, runs its
+* **Every option must be used.** :func:`checked_options` builds the SNES the solve
+  builds (:func:`build_snes`, the one build of both: the same kinds of callbacks, linear
+  solver and options, in the same database under a prefix of its own), on a system of :data:`PROBE_SIZE` unknowns on ``PETSc.COMM_SELF``, runs its
   set-up and one solve, and asks PETSc's options database which of the options were used
   (``PetscOptionsUsed``, PETSc's own options-left bookkeeping; petsc4py 3.18 does not expose
   it, so through ``ctypes``). The solve matters: MUMPS reads ``-mat_mumps_*`` when it
   factorises, SNES reads ``-snes_converged_reason`` at the end of a solve. An option PETSc
   did not use (a misspelt ``ksp_tpye``, an option of another solver type) and a value PETSc
   refuses (``ksp_type = "foo"``) raise :class:`PetscOptionError` naming it, in
-  ``NewtonSettings`` (so before any meshing: a scene's check) and again when the SNES is built,
-  after its set-up and before its first iteration. Nothing of the probe is printed.
+  ``NewtonSettings`` (so before any meshing: a scene's check) and again when
+  ``snes.SnesNewton`` is made, before its SNES exists (the check is cached: the same
+  options cost it once). Nothing of the probe is printed, and it leaves nothing in the
+  database.
 * **The project's settings are not overridden silently.** The convergence test and the
   iteration budget are the project's (``solver.rtol``, ``atol``, ``max_iterations``,
   ``stall_iterations``): :data:`PROJECT_OWNED` options are refused, naming the key to use.
@@ -53,7 +55,6 @@ PROJECT_OWNED = {"snes_rtol": "solver.rtol", "snes_atol": "solver.atol", "snes_s
 LINEAR_PREFIXES = ("ksp_", "pc_", "mat_mumps_")
 #: unknowns of the probe's system
 PROBE_SIZE = 16
-FAILED = -99   # (linear.FAILED: a failed linear solve in LinearSolver.history)
 _ids = itertools.count()
 _checked: dict = {}
 
@@ -110,7 +111,7 @@ class ReusedFactorisationKSP:
     """The ``solve`` of a KSP of type "python": A x = b by ``reused``
     (``factor_reuse.ReusedFactorisation``: FGMRES on reused MUMPS factors, Eisenstat-Walker
     forcing from ||b||), exactly as ``linear.LinearSolver`` calls it in the project's loop;
-    each solve is recorded in ``history`` as (Krylov iterations, 1 or FAILED)."""
+    each solve is recorded in ``history`` as (Krylov iterations, 1 or ``linear.FAILED``)."""
 
     def __init__(self, reused, history: list | None = None):
         self.reused = reused
@@ -118,6 +119,7 @@ class ReusedFactorisationKSP:
 
     def solve(self, ksp, b, x):
         from petsc4py import PETSc
+        from model.fem.linear import FAILED
         from model.fem.timing import timed
         A = ksp.getOperators()[0]
         with timed("linear_solve_calls"):
