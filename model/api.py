@@ -108,7 +108,9 @@ def check_scene(scene: dict) -> None:
     scene, a general mesh's groups); raises one of :data:`INPUT_ERRORS`."""
     if "domain" in scene:
         from model.runs.general_problem import check_general
+        from model.runs.pile_problem import newton_from_scene
         check_general(scene)  # the file's groups against the boundary table
+        newton_from_scene(scene)   # the solver settings (PETSc checks its options)
     else:
         from model.runs.pile_problem import problem_from_scene
         from model.runs.states import resolve_start_from
@@ -121,7 +123,8 @@ def input_errors() -> tuple:
     from meshes.pile import MeshParameterError
 
     from model.constitutive.material import MaterialParameterError
-    return SceneError, MeshParameterError, MaterialParameterError
+    from model.fem.petsc_options import PetscOptionError
+    return SceneError, MeshParameterError, MaterialParameterError, PetscOptionError
 
 
 def run(scene, out=None, log=None, **overrides) -> dict:
@@ -139,8 +142,8 @@ def run(scene, out=None, log=None, **overrides) -> dict:
         The summary (``summary.json`` as a dict; ``converged`` False when the solve stopped).
 
     Raises:
-        SceneError, MeshParameterError or MaterialParameterError for bad input, before any
-        computation.
+        SceneError, MeshParameterError, MaterialParameterError or PetscOptionError for bad
+        input, before any computation.
     """
     from model.runs.outputs import default_out_dir, out_dir_problem
     from model.runs.run import run_scene

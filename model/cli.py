@@ -160,7 +160,10 @@ def main(argv=None) -> int:
             print(f"interrupted ({interrupted['signal']}) {interrupted['where']}; the converged steps are in {out} "
                   "(summary.json: \"interrupted\", not cached)", file=sys.stderr)
         elif not summary["converged"]:
-            print(f"error: {summary['failure']['message']}", file=sys.stderr)
+            failure = summary.get("failure") or {}
+            message = failure.get("message") or (
+                f"the solve stopped at load factor {summary['load_factor_reached']:.6g} (see {out}/summary.json)")
+            print(f"error: {message}", file=sys.stderr)
     interrupted = summary.get("interrupted")
     if interrupted:
         return EXIT_SIGTERM if interrupted["signal"] == "SIGTERM" else EXIT_SIGINT

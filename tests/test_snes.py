@@ -310,13 +310,6 @@ def test_cli_run_with_a_petsc_flag(tmp_path):
     assert "SNES Function norm" in proc.stdout
 
 
-def _cli_maps_petsc_option_error() -> bool:
-    import pathlib
-    return "PetscOptionError" in (pathlib.Path(__file__).resolve().parent.parent / "model" / "cli.py").read_text()
-
-
-@pytest.mark.skipif(not _cli_maps_petsc_option_error(),
-                    reason="model/cli.py does not map model.fem.newton.PetscOptionError to exit 2 yet")
 @pytest.mark.parametrize("options, fragments", [
     ('{ksp_tpye="gmres"}', ("solver.petsc_options", "did not use ksp_tpye")),
     ('{snes_rtol=1e-3}', ("snes_rtol", "solver.rtol")),

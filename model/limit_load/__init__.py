@@ -20,7 +20,7 @@ from model.limit_load.collapse import (DEAD_LOAD_NOTE, STIFF_WARNING, CollapseRe
                                        point_displacement, ramp_to_collapse)
 from model.limit_load.conditions import (CONDITIONS, LimitLoadProblem, LoadDefinitionError, MeshFileError,
                                          MissingGroupError, ProblemDefinitionError, UnknownConditionError,
-                                         build_problem, limit_load_settings, physical_groups, pressure,
+                                         build_problem, collapse_settings, limit_load_settings, physical_groups, pressure,
                                          resolve_conditions, uniform_traction)
 from model.limit_load.references import prandtl_nc, vertical_cut_bounds
 from model.limit_load.cli import main
@@ -28,6 +28,6 @@ from model.limit_load.cli import main
 __all__ = ["benchmark_scene", "refinement_study", "strip_footing", "vertical_cut", "DEAD_LOAD_NOTE",
            "STIFF_WARNING", "CollapseResult", "max_displacement", "point_displacement", "ramp_to_collapse",
            "CONDITIONS", "LimitLoadProblem", "LoadDefinitionError", "MeshFileError", "MissingGroupError",
-           "ProblemDefinitionError", "UnknownConditionError", "build_problem", "limit_load_settings",
+           "ProblemDefinitionError", "UnknownConditionError", "build_problem", "collapse_settings", "limit_load_settings",
            "physical_groups", "pressure", "resolve_conditions", "uniform_traction", "prandtl_nc",
            "vertical_cut_bounds", "main"]

@@ -198,6 +198,14 @@ def limit_load_settings(**changes) -> NewtonSettings:
     return NewtonSettings(**base)
 
 
+def collapse_settings(settings: NewtonSettings) -> NewtonSettings:
+    """:func:`limit_load_settings` for a ramp to collapse of a scene whose own Newton
+    settings are ``settings``: its tolerances, linear solver, nonlinear solver (the
+    project's loop or SNES) and PETSc options carry over."""
+    return limit_load_settings(rtol=settings.rtol, atol=settings.atol, linear_solver=settings.linear_solver,
+                               nonlinear_solver=settings.nonlinear_solver, petsc_options=settings.petsc_options)
+
+
 
 def build_problem(path, conditions: Mapping, material: MohrCoulomb, *, loads: Mapping | None = None,
                   unit_weight: float = 1.0, degree: int = 2, settings: NewtonSettings | None = None,

@@ -103,8 +103,7 @@ def run_general(scene: dict, out_dir=None, log=None, comm=MPI.COMM_WORLD, overri
     say = say_to(lines, log, comm)
     settings = newton_settings(typed.solver)
     if mode == "ramp-to-collapse":
-        settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
-                                                  linear_solver=settings.linear_solver)
+        settings = limit_load.collapse_settings(settings)
     loads = _loads(typed)
     try:
         problem = limit_load.build_problem(mesh_path(typed), _conditions(typed.boundaries), material_of(typed.material),

@@ -475,8 +475,7 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
                                                                           viscous_continuation="never"))
     settings = problem.newton
     if typed.loading.mode == "ramp-to-collapse":   # the bracketing searches the load (limit_load)
-        settings = limit_load.limit_load_settings(rtol=settings.rtol, atol=settings.atol,
-                                                  linear_solver=settings.linear_solver)
+        settings = limit_load.collapse_settings(settings)
     solver = pile_solver(problem, mesh, settings=settings, log=say, probe=probe_load,
                          filler_stiffness=typed.construction.filler_stiffness if layered else None)
     sizes = solver.mesh_sizes()
