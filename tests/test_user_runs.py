@@ -253,3 +253,15 @@ def test_run_scene_takes_a_typed_scene(tmp_path):
     typed = load_typed_scene("below-repose", ["mesh.refine=0.3", "loading.steps=1"])
     summary = run_scene(typed, tmp_path / "out")
     assert summary["converged"] is True and summary["parameters"]["mesh"]["refine"] == 0.3
+
+
+def test_a_section_without_its_effect_says_how_to_add_it(tmp_path):
+    """The refusal's own suggestion, pasted back, is accepted."""
+    refused = sandpile("run", "below-repose", "--check", "--set", "construction.mode=layers", cwd=tmp_path)
+    assert refused.returncode == 2
+    line = one_error_line(refused)
+    suggestion = line.split("e.g. --set '", 1)[1].split("'", 1)[0]
+    assert suggestion == 'effects=["gravity","plasticity","construction"]'
+    accepted = sandpile("run", "below-repose", "--check", "--set", "construction.mode=layers", "--set", suggestion,
+                        cwd=tmp_path)
+    assert accepted.returncode == 0, accepted.stderr

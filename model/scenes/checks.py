@@ -9,6 +9,7 @@ are :mod:`model.scenes.schema`'s.
 from __future__ import annotations
 
 import copy
+import json
 import math
 
 from model.scenes.schema import (BOUNDARY_CONDITIONS, DEFAULTS, DEFAULT_EFFECTS, EFFECTS, FREE_SECTIONS, LAYER_KEYS,
@@ -225,7 +226,10 @@ def _effect_checks(scene: dict, explicit: dict) -> None:
     effects = scene["effects"]
     for section, effect in SECTION_EFFECT.items():
         if section in scene and effect not in effects:
-            raise SceneError(f"[{section}] is given but effects does not list {effect!r}")
+            wanted = [*effects, effect]
+            raise SceneError(f"[{section}] is given but effects does not list {effect!r}: add it, e.g. "
+                             f"--set 'effects={json.dumps(wanted, separators=(',', ':'))}' "
+                             f"(or effects = {json.dumps(wanted)} in the scene file)")
         if effect in effects and section not in scene and section != "construction":
             raise SceneError(f"effects lists {effect!r}: the scene needs a [{section}] section")
     plate = scene.get("basal_segment", {}).get("control") == "plate"
