@@ -174,6 +174,60 @@ def test_bonded_layer_ratio_from_the_elastic_stiffness():
         assert sigma[0] / sigma[1] == pytest.approx(rs.bonded_layer_ratio(nu), rel=1e-12)
 
 
+# ------------------------------------------------------------------ the update of a partly placed body
+def _partly_placed_case():
+    from model.constitutive.material import MohrCoulomb
+
+    material = MohrCoulomb(E=1000.0, nu=0.3, cohesion=0.0, friction_deg=30.0, dilatancy_deg=30.0)
+    C = material.elastic_stiffness()
+    # cell 0 placed, cell 1 filler; point 0 in tension (returns to the apex for c = 0),
+    # point 1 compressed far beyond yield (plastic, not at the apex), point 2 elastic
+    strain = np.array([[[1e-3, 1e-3, 0.0, 0.0], [2e-3, -8e-3, 0.0, 0.0], [-1e-3, -1e-3, 0.0, 0.0]]] * 2)
+    trial = strain @ C.T
+    placed = np.array([[True] * 3, [False] * 3])
+    return material, C, strain, trial, placed
+
+
+def test_placed_points_get_the_modes_apex_stiffness_and_the_filler_its_own():
+    """A point of a placed layer returned to the cone's apex gets a C in its tangent when
+    the mode asks for it (apex_tangent: its exact tangent is 0; a row of such cells along a
+    fresh layer's surface made J singular), like a point of a fully placed body; the other
+    placed points get the return map's consistent tangent, the filler s C."""
+    from model.constitutive.material import APEX
+    from model.fem.update import UpdateMode, partly_placed
+
+    material, C, strain, trial, placed = _partly_placed_case()
+    plain = material.return_map(trial[0])
+    assert plain.return_type[0] == APEX and plain.return_type[1] not in (APEX, 0) and plain.return_type[2] == 0
+    assert np.abs(plain.tangent[0]).max() == 0.0     # (the exact tangent at the apex)
+    zero = np.zeros_like(trial)
+    for a in (0.0, 1e-3):
+        stress, tangent, result, n = partly_placed(UpdateMode(material, apex_jacobian_stiffness=a), trial, strain,
+                                                   zero, zero, placed, C, 1e-4, elastic_only=False)
+        assert n == 3
+        np.testing.assert_allclose(tangent[0, 0], a * C, rtol=1e-14, atol=0.0)
+        np.testing.assert_allclose(tangent[0, 1:], plain.tangent[1:], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(stress[0], plain.stress, rtol=1e-12, atol=1e-14)   # the residual is exact
+        np.testing.assert_allclose(tangent[1], np.broadcast_to(1e-4 * C, (3, 4, 4)), rtol=1e-14)
+        np.testing.assert_allclose(stress[1], 1e-4 * trial[1], rtol=1e-14)
+        assert list(result.return_type.reshape(2, 3)[1]) == [0, 0, 0]
+
+
+def test_placed_points_follow_the_modes_viscous_blend():
+    """Duvaut-Lions at the placed points: sigma = (x + beta R(x)) / (1 + beta), tangent
+    (C + beta D) / (1 + beta), as in a fully placed body."""
+    from model.fem.update import UpdateMode, partly_placed
+
+    material, C, strain, trial, placed = _partly_placed_case()
+    plain = material.return_map(trial[0])
+    beta = 10.0
+    zero = np.zeros_like(trial)
+    stress, tangent, _, _ = partly_placed(UpdateMode(material, viscous_ratio=beta), trial, strain, zero, zero,
+                                          placed, C, 1e-4, elastic_only=False)
+    np.testing.assert_allclose(stress[0], (trial[0] + beta * plain.stress) / (1 + beta), rtol=1e-12)
+    np.testing.assert_allclose(tangent[0], (C + beta * plain.tangent) / (1 + beta), rtol=1e-12, atol=1e-12)
+
+
 # ------------------------------------------------------------------ runs (tiny meshes)
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
 LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]

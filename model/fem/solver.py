@@ -238,7 +238,7 @@ class ElastoplasticSolver:
             strain = self.fields.strain()
             trial = trial_stress(state.stress, strain, state.strain, self.stiffness)
             if self.construction and not state.placed.all():
-                stress, tan, result, n = partly_placed(mode.material, trial, strain, state.stress, state.strain,
+                stress, tan, result, n = partly_placed(mode, trial, strain, state.stress, state.strain,
                                                        state.placed, self.stiffness, self.filler_stiffness,
                                                        self.elastic_only)
                 self.counters.return_map_points += n

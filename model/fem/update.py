@@ -14,9 +14,9 @@ the variants are
 * apex stiffness (``mode.apex_jacobian_stiffness`` = a > 0): points returned to the cone
   apex get a C in the *tangent* only (their exact tangent is 0, which makes the tangent of
   a cell with all its points there singular); the stress, hence the residual, is exact;
-* partly placed material (layer-by-layer construction): the return map at the placed
-  points only; the material not yet placed is a soft elastic filler sigma = sigma_n +
-  s C (eps - eps_n), tangent s C.
+* partly placed material (layer-by-layer construction): the update of the mode at the
+  placed points only (apex stiffness and Duvaut-Lions blend included); the material not
+  yet placed is a soft elastic filler sigma = sigma_n + s C (eps - eps_n), tangent s C.
 
 The mode is an explicit, immutable argument: a continuation builds the mode it needs
 instead of changing the solver's material or settings.
@@ -101,12 +101,17 @@ def potential_divergence(trial0, returned0, trial1, returned1, compliance, plast
     return 0.5 * inner(h, h) - plastic_share * (0.5 * inner(dq, dq) - inner(q0, returned1 - returned0))
 
 
-def partly_placed(material: MohrCoulomb, trial, strain, stress_n, strain_n, placed, stiffness,
+def partly_placed(mode: UpdateMode, trial, strain, stress_n, strain_n, placed, stiffness,
                   filler_stiffness: float, elastic_only: bool):
-    """Return map at the placed points only, the soft elastic filler elsewhere (s =
-    ``filler_stiffness``: it carries almost no load and hardly constrains the placed
-    layers; smaller s is closer to empty space). Returns (stress, tangent, result over all
-    points or None when elastic_only, placed points sent through the return map)."""
+    """The update of ``mode`` at the placed points only, the soft elastic filler elsewhere
+    (s = ``filler_stiffness``: it carries almost no load and hardly constrains the placed
+    layers; smaller s is closer to empty space). The placed points get exactly the stress
+    and tangent of a body with everything placed (:func:`plastic_stress`,
+    :func:`plastic_tangent`): the apex stiffness a C in the tangent at apex points and the
+    Duvaut-Lions blend included. (Without the apex stiffness a row of cells along a fresh
+    layer's free surface, every point returned to the apex, had a zero tangent: J was
+    singular whatever ``solver.apex_tangent`` said.) Returns (stress, tangent, result
+    over all points or None when elastic_only, placed points sent through the return map)."""
     placed = placed.reshape(-1)
     flat = trial.reshape(-1, 4)
     stress = np.empty_like(flat)
@@ -118,13 +123,13 @@ def partly_placed(material: MohrCoulomb, trial, strain, stress_n, strain_n, plac
     if elastic_only:
         stress[placed], tangent[placed] = flat[placed], stiffness
         return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), None, 0
-    with timed("return_map"):
-        result = material.return_map(flat[placed])
-    stress[placed], tangent[placed] = result.stress, result.tangent
+    n_placed = int(placed.sum())
+    stress[placed], result = plastic_stress(mode, flat[placed], tangent=True)
+    tangent[placed] = plastic_tangent(mode, result, (n_placed,), stiffness)
     return_type = np.full(flat.shape[0], ELASTIC, dtype=result.return_type.dtype)
     return_type[placed] = result.return_type
     increment = np.zeros_like(flat)
     increment[placed] = result.plastic_strain_increment
     full = ReturnResult(stress=stress, tangent=tangent, return_type=return_type,
                         plastic_strain_increment=increment)
-    return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), full, int(placed.sum())
+    return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), full, n_placed
