@@ -228,6 +228,85 @@ def test_placed_points_follow_the_modes_viscous_blend():
     np.testing.assert_allclose(tangent[0], (C + beta * plain.tangent) / (1 + beta), rtol=1e-12, atol=1e-12)
 
 
+def _pour_solver(layer_height):
+    """A coarse below-repose solver built for a pour, gravity on the placed material held
+    at 1, the material under the similar pile of height ``layer_height`` H placed
+    (0: nothing placed, the filler alone)."""
+    from conftest import COARSE
+    from model.fem.construction import SOFT_FILLER
+    from model.runs.pile_solver import build_pile
+
+    pour = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers", "construction.layers=3"]
+    _, _, solver = build_pile("below-repose", COARSE + pour, filler_stiffness=SOFT_FILLER)
+    x = solver.quadrature_points().mean(axis=1, keepdims=True)
+    under = x[..., 1] <= layer_height - np.abs(x[..., 0]) * math.tan(math.radians(SLOPE))
+    solver.hold_reached("main", 1.0)
+    solver.start_layer(np.broadcast_to(under, solver.placed.shape))
+    return solver
+
+
+def _direction(solver, probe_factor):
+    """The Newton direction from the converged state at the layer factor ``probe_factor``."""
+    solver.set_factor("probe", probe_factor)
+    solver.start_from_converged()
+    solver.assemble_residual()
+    solver.assemble_jacobian()
+    assert solver.solve_linear(exact=True)
+    return solver.du.array.copy()
+
+
+def _at(solver, u0, d, t):
+    """The state u0 + t d: (potential point, R . d)."""
+    solver.u.x.array[:] = u0 + t * d
+    solver.u.x.scatter_forward()
+    solver.constitutive_update(tangent=False)
+    solver.assemble_residual()
+    return solver.potential_point(), float(solver.b.array @ d)
+
+
+def test_the_potential_of_the_filler_alone_is_its_strain_energy():
+    """Nothing placed: the body is the linear elastic filler s C, so the potential's change
+    along d from the converged state is exactly s t^2 d.K_e d / 2 (K_e assembled with C)."""
+    from model.fem.construction import SOFT_FILLER
+
+    import model.fem.compat as fc
+
+    solver = _pour_solver(0.0)
+    assert not solver.placed.any()
+    # (a smooth d that the supports allow: 0 on the base y = 0, d_x = 0 on the axis x = 0)
+    x, y = fc.node_coordinates(solver.V).T
+    d = 1e-3 * np.stack([x * y * (1 + np.sin(3 * y)), y * y * np.cos(2 * x)], axis=1).reshape(-1)
+    u0 = solver.u.x.array.copy()
+    Ke = solver.elastic_matrix()
+    v = Ke.createVecRight()
+    v.array[:] = d
+    dKd = float(v.dot(Ke * v))
+    assert dKd > 0
+    start, _ = _at(solver, u0, d, 0.0)
+    for t in (0.25, 1.0):
+        _at(solver, u0, d, t)
+        assert solver.potential_change(start) == pytest.approx(0.5 * SOFT_FILLER * t ** 2 * dKd, rel=1e-9)
+
+
+def test_the_potential_of_a_partly_placed_body_is_the_residuals_antiderivative():
+    """Layer 1 of 3 placed (Mohr-Coulomb, c = 0) under the filler: along a Newton direction
+    d, D(t) = Pi(u0 + t d) - Pi(u0) - t R(u0).d has D'(t) = R(u0 + t d).d - R(u0).d
+    (central differences; the potential's gradient is the residual)."""
+    solver = _pour_solver(1.0 / 3.0)
+    assert 0 < solver.placed.mean() < 1
+    d = _direction(solver, 1.0)
+    u0 = solver.u.x.array.copy()
+    start, r0 = _at(solver, u0, d, 0.0)
+    h = 1e-4
+    for t in (0.3, 0.7, 1.0):
+        _, rt = _at(solver, u0, d, t)
+        _at(solver, u0, d, t + h)
+        up = solver.potential_change(start)
+        _at(solver, u0, d, t - h)
+        down = solver.potential_change(start)
+        assert (up - down) / (2 * h) == pytest.approx(rt - r0, rel=1e-5)
+
+
 # ------------------------------------------------------------------ runs (tiny meshes)
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
 LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]

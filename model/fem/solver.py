@@ -327,11 +327,12 @@ class ElastoplasticSolver:
         """The current iterate's trial stress x, its projection P(x) on the yield cone and
         the plastic share g of the incremental potential (``update.potential_divergence``),
         over the owned points, or None where the update derives from no potential (elastic
-        or partly placed problems, psi < phi)."""
+        problems, psi < phi). In a partly placed body (a pour) the filler's points, linear
+        elastic with s C, have x = sqrt(s) sigma_trial and P(x) = x: their divergence is
+        then s/2 <h, h> = 1/2 s de : C : de, the filler's own strain energy of the change."""
         trial = self.trial
         mode = trial.mode or self.mode()
-        if (self.elastic_only or self.construction
-                or mode.material.dilatancy_deg != mode.material.friction_deg):
+        if self.elastic_only or mode.material.dilatancy_deg != mode.material.friction_deg:
             return None
         n_owned = fc.num_owned_cells(self.domain)
         x = trial_stress(self.state_n.stress, trial.strain, self.state_n.strain, self.stiffness)[:n_owned]
@@ -339,6 +340,12 @@ class ElastoplasticSolver:
             returned = mode.material.return_map(x.reshape(-1, 4), tangent=False).stress.reshape(x.shape)
         else:
             returned = trial.result.stress.reshape(self.fields.shape + (4,))[:n_owned]
+        if self.construction and not self.state_n.placed.all():
+            soft = ~self.state_n.placed[:n_owned]
+            x = np.array(x)
+            x[soft] *= np.sqrt(self.filler_stiffness)
+            returned = np.array(returned)
+            returned[soft] = x[soft]
         beta = mode.viscous_ratio
         return x, returned, 1.0 if beta is None else beta / (1.0 + beta)
 

@@ -108,7 +108,8 @@ def partly_placed(mode: UpdateMode, trial, strain, stress_n, strain_n, placed, s
     layers; smaller s is closer to empty space). The placed points get exactly the stress
     and tangent of a body with everything placed (:func:`plastic_stress`,
     :func:`plastic_tangent`): the apex stiffness a C in the tangent at apex points and the
-    Duvaut-Lions blend included. (Without the apex stiffness a row of cells along a fresh
+    Duvaut-Lions blend included; the result's stress is R(x) there, as in a fully placed
+    body's result. (Without the apex stiffness a row of cells along a fresh
     layer's free surface, every point returned to the apex, had a zero tangent: J was
     singular whatever ``solver.apex_tangent`` said.) Returns (stress, tangent, result
     over all points or None when elastic_only, placed points sent through the return map)."""
@@ -130,6 +131,10 @@ def partly_placed(mode: UpdateMode, trial, strain, stress_n, strain_n, placed, s
     return_type[placed] = result.return_type
     increment = np.zeros_like(flat)
     increment[placed] = result.plastic_strain_increment
-    full = ReturnResult(stress=stress, tangent=tangent, return_type=return_type,
+    # (the result's stress is the return map's, R(x), at the placed points, as a fully placed
+    # body's result is: the potential reads it; the filler's stress elsewhere)
+    returned = stress.copy()
+    returned[placed] = result.stress
+    full = ReturnResult(stress=returned, tangent=tangent, return_type=return_type,
                         plastic_strain_increment=increment)
     return stress.reshape(trial.shape), tangent.reshape(trial.shape + (4,)), full, n_placed
