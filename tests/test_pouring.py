@@ -341,3 +341,32 @@ def test_elastic_pour_differs_from_elastic_switch_on_and_is_in_equilibrium(tmp_p
     assert poured["mesh"]["cells"] == switch["mesh"]["cells"]
     sa, sb = (np.load(tmp_path / tag / "stress_qp.npz")["stress"] for tag in ("elastic-switch", "elastic-pour"))
     assert np.linalg.norm(sa - sb) > 0.05 * np.linalg.norm(sa)
+
+
+# ------------------------------------------------------------------ pours on the shipped solver settings
+#: a coarse mesh on which the pours that stopped at layer 1 on the shipped mesh (issue 23) stop
+#: the same way without the apex tangent at placed points (measured: 20 deg N = 2, 3, 4; 24 deg
+#: N = 3, 4; at repose N = 2, of these twelve cases; on conftest's COARSE only 4 of them)
+POUR_MESH = ["mesh.refine=0.5"]
+POUR_CASES = {"20 deg": ("below-repose", []), "24 deg": ("below-repose", ["geometry.slope_deg=24"]),
+              "at repose": ("at-repose", [])}
+
+
+@pytest.mark.parametrize("case", list(POUR_CASES))
+@pytest.mark.parametrize("layers", [2, 3, 4, 7])
+def test_pours_converge_on_the_shipped_solver_settings(tmp_path, case, layers):
+    """Issue 23: every layer placed with the scene's own [solver] section (no override),
+    without a step cut, and the poured pile balances its weight."""
+    from model.runs.run import run_scene
+    from model.scenes.load import load_scene
+
+    scene, extra = POUR_CASES[case]
+    summary = run_scene(load_scene(scene, LAYERS + POUR_MESH + extra + [f"construction.layers={layers}",
+                                                                        "outputs.fields=false", "outputs.wedge=false"]),
+                        tmp_path / "pour")
+    assert summary["parameters"]["solver"] == load_scene(scene)["solver"]   # the shipped settings
+    assert summary["converged"], summary["failure"]
+    placed = [layer["points_placed"] for layer in summary["construction"]["layers"]]
+    assert len(placed) == layers and sum(placed) == summary["mesh"]["quadrature_points"]
+    assert all(step["converged"] for step in summary["steps"])   # no step cut
+    assert summary["equilibrium"]["relative_error"] < 1e-8
