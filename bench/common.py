@@ -216,11 +216,22 @@ class Problem:
         from model.runs.pile_solver import mesh_pile
         from model.scenes.load import load_scene
 
+        import dataclasses
+
+        from model.scenes.typed import typed_scene
+
         self.comm = comm or MPI.COMM_WORLD
         self.scene_name = scene_name
         self.overrides = list(overrides)
         self.scene = load_scene(scene_name, self.overrides)
         self.problem = problem_from_scene(self.scene)
+        self.typed = typed_scene(self.scene)
+        #: a pile poured in layers (construction.mode = layers): solved by :meth:`ramp` as
+        #: ``model.runs.run.run_scene`` pours it, with no viscous continuation (as run_scene)
+        self.layered = bool(self.typed.layered)
+        if self.layered:
+            self.problem = dataclasses.replace(self.problem, newton=dataclasses.replace(
+                self.problem.newton, viscous_continuation="never"))
         self.mesh = mesh_pile(self.problem.mesh_spec, self.comm)
         self.domain, self.facet_tags = self.mesh.domain, self.mesh.facet_tags
         self.mesh_seconds = self.mesh.seconds
@@ -233,9 +244,23 @@ class Problem:
         p = self.problem
         timed = TimedMaterial(material or p.material, record=record_trials)
         settings = copy.deepcopy(settings or p.newton)
-        s = pile_solver(p, self.mesh, material=timed, settings=settings, elastic_only=elastic_only)
+        # (a pour's solver has the soft filler; its elastic unit of cost is the plain elastic solve)
+        filler = self.typed.construction.filler_stiffness if self.layered and not elastic_only else None
+        s = pile_solver(p, self.mesh, material=timed, settings=settings, elastic_only=elastic_only,
+                        filler_stiffness=filler)
         s.bench_material = timed
         return s
+
+    def ramp(self, solver, log=None) -> None:
+        """The scene's complete solve on ``solver`` (from :meth:`solver`): the pour layer by
+        layer (``model.runs.run``'s own loop) for a layered scene, else the ramp of
+        ``loading.steps``; raises ``SolveFailed``. ``solver.timings.total`` is the time of
+        the load stepping (for a pour, of every layer's ramp)."""
+        if self.layered:
+            from model.runs.run import _pour_in_layers
+            _pour_in_layers(solver, self.problem, self.typed.construction, log or (lambda line: None))
+        else:
+            solver.solve(self.problem.steps)
 
 
 def _petsc_events() -> dict:

@@ -25,6 +25,13 @@ coarse displacement interpolated by point evaluation (``model.fem.sequencing``) 
 finer level's start (Newton at load factor 1; points at the cone's apex get
 ``apex_jacobian_stiffness`` C in the Jacobian, the residual is exact), and the finest
 level's solution is the result.
+
+The pours (issue 23, :data:`POUR_CASES`): the below-repose pile poured in N = 3, 7 and 20
+layers, every configuration but mesh sequencing (QUICK: today's and the default), the pour
+solved as ``model.runs.run`` solves it (``common.Problem.ramp``). A configuration that does
+not converge on some level of any case it ran, or did not run on every pour, is not
+eligible for the default (:func:`choose_default`, :func:`excluding_cases`): a faster default
+must pour too.
 """
 from __future__ import annotations
 
@@ -114,6 +121,22 @@ CASES = {
                                                                             "scaled start + merit + reuse"],
                               ([5000], [1200])),
 }
+#: the pours (issue 23): the below-repose pile poured in N layers (``construction``; each layer
+#: placed unstressed on the deformed pile below, its weight ramped in construction.steps_per_layer
+#: increments), solved as ``model.runs.run`` pours it (``common.Problem.ramp``)
+POUR = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]
+POUR_LAYERS = (3, 7, 20)
+#: every configuration is measured on the pours (full run), but mesh sequencing: a pour is no
+#: c = 0 gravity solve of one load step at the full load
+POUR_CONFIGS = [name for name, config in CONFIGS.items() if not config.get("sequencing")]
+#: QUICK: today's (the reference answer) and the default only
+POUR_QUICK_CONFIGS = ("today", DEFAULT)
+#: the pour cases: label -> layers; levels (full, QUICK): the 5k level, and in QUICK 1.2k
+#: except N = 3 on 2.5k, where the default of 40a8cce stopped at layer 1 (measured: it stopped
+#: on 2.5k and 5k, poured every N of these on 1.2k)
+POUR_CASES = {f"below repose, poured N = {n}": n for n in POUR_LAYERS}
+CASES.update({label: ("below-repose", [*POUR, f"construction.layers={n}"], POUR_CONFIGS,
+                      ([5000], [2500] if n == 3 else [1200])) for label, n in POUR_CASES.items()})
 #: the largest level on which every configuration runs (full, QUICK); above it today's, the
 #: default and merit + reuse (the configuration the default adds to) up to LARGEST_THREE,
 #: and on larger levels today's and the default only
@@ -121,8 +144,11 @@ ALL_CONFIGS_UP_TO = (5000, 1200)
 LARGEST_THREE = (20000, 5000)
 
 
-def level_configs(configs: list, cells: float, q: bool) -> list:
-    """The configurations of ``configs`` measured on a level of ``cells`` (QUICK ``q``)."""
+def level_configs(configs: list, cells: float, q: bool, pour: bool = False) -> list:
+    """The configurations of ``configs`` measured on a level of ``cells`` (QUICK ``q``) of
+    a case (a ``pour``: all of them, QUICK :data:`POUR_QUICK_CONFIGS`)."""
+    if pour:
+        return [n for n in configs if n in POUR_QUICK_CONFIGS] if q else list(configs)
     if cells <= ALL_CONFIGS_UP_TO[q]:
         return [n for n in configs if not (q and n in FULL_ONLY)]
     keep = ("today", DEFAULT, "scaled start + merit + reuse") if cells <= LARGEST_THREE[q] else ("today", DEFAULT)
@@ -183,11 +209,11 @@ def plain_solve(pr: Problem, config: dict, spectrum: bool = False) -> tuple[dict
     before = _factorisations()
     converged, failure = True, None
     try:
-        s.solve(pr.problem.steps)
+        pr.ramp(s)
     except SolveFailed as exc:
         converged, failure = False, str(exc)
     out = _record([s], s.timings.total, _factorisations() - before, converged, failure)
-    if spectrum and converged and s.material.dilatancy_deg == s.material.friction_deg:
+    if spectrum and converged and s.material.dilatancy_deg == s.material.friction_deg and not pr.layered:
         from model.fem.spectrum import softest_modes
         t0 = time.perf_counter()
         out["soft_modes"] = softest_modes(s, SOFT_MODES, flank_band(pr)).as_dict()
@@ -342,12 +368,26 @@ def _kept(case: dict) -> dict:
     return kept
 
 
+def excluding_cases(study: dict, name: str) -> list[str]:
+    """The cases of ``study`` where the configuration ``name`` did not converge on some level
+    it ran, and the pour cases (:data:`POUR_CASES`) of the study where it did not run."""
+    out = []
+    for label, case in study["cases"].items():
+        runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
+        if (label in POUR_CASES and not runs) or not all(r["converged"] for r in runs):
+            out.append(label)
+    return out
+
+
 def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | None:
     """The rule for the default: among the configurations that ran on the largest level of
     the at-repose c = 0 case, converged on every level they ran and gave today's answer
-    (``SAME_ANSWER``), the one with the lowest cost on that level; every configuration
+    (``SAME_ANSWER``), and converged on every level of every other case they ran, and ran
+    on every pour of the study (:func:`excluding_cases`: a default may change only when every
+    case converges with it), the one with the lowest cost on that level; every configuration
     within the noise margin of the two (:func:`noise_margin`) of it ties with it. Returns
-    {"cells", "margins" (each other configuration's against the fastest), "fastest", "tied", "costs", "scene_default", "scene_default_is"}
+    {"cells", "margins" (each other configuration's against the fastest), "fastest", "tied", "costs",
+    "excluded_by" (configuration -> the cases that exclude it), "scene_default", "scene_default_is"}
     where the last says whether the scenes' default (``study["default"]``) is "the fastest",
     "within noise of the fastest", "slower than the fastest" or "not eligible"; None
     without the case."""
@@ -355,15 +395,18 @@ def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | 
     if not case:
         return None
     largest = case["levels"][-1]
+    excluded_by = {n: excluding_cases(study, n) for n in largest["configs"] if n != "today"}
+    excluded_by = {n: cases for n, cases in excluded_by.items() if cases}
 
     def eligible(name):
         runs = [lv["configs"][name] for lv in case["levels"] if name in lv["configs"]]
-        return name != "today" and all(r["converged"] for r in runs) and all(
+        return name != "today" and name not in excluded_by and all(r["converged"] for r in runs) and all(
             r.get("difference_from_today") is not None and r["difference_from_today"] <= SAME_ANSWER for r in runs)
 
     costs = {n: r["cost_in_elastic_solves"] for n, r in largest["configs"].items() if eligible(n)}
     if not costs:
         return {"cells": largest["cells"], "margins": {}, "fastest": None, "tied": [], "costs": {},
+                "excluded_by": excluded_by,
                 "scene_default": study["default"], "scene_default_is": "not eligible"}
     fastest = min(costs, key=costs.get)
     runs = largest["configs"]
@@ -373,7 +416,7 @@ def choose_default(study: dict, case_label: str = "at repose, c = 0") -> dict | 
     is_ = ("the fastest" if d == fastest else "within noise of the fastest" if d in tied
            else "slower than the fastest" if d in costs else "not eligible")
     return {"cells": largest["cells"], "margins": margins, "fastest": fastest, "tied": tied, "costs": costs,
-            "scene_default": d, "scene_default_is": is_}
+            "excluded_by": excluded_by, "scene_default": d, "scene_default_is": is_}
 
 
 def study(cases=None) -> dict:
@@ -386,7 +429,7 @@ def study(cases=None) -> dict:
             continue
         case = {"scene": scene, "overrides": extra, "levels": []}
         for cells in levels[1] if q else levels[0]:
-            names = level_configs(configs, cells, q)
+            names = level_configs(configs, cells, q, pour=label in POUR_CASES)
             case["levels"].append(_level(scene, extra, cells, names))
         for name in configs:
             finest = [(lv["cells"], lv["configs"][name]["finest_iterations"]) for lv in case["levels"]

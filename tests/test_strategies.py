@@ -450,6 +450,53 @@ def test_the_default_rule_picks_the_cheapest_on_the_largest_level_and_ties_withi
     assert choose_default(st)["fastest"] == "a"
 
 
+def test_a_configuration_that_fails_or_was_not_run_on_a_pour_is_not_eligible():
+    """A default may change only when every case converges with it: the cheapest
+    configuration at repose is excluded when it stopped on a pour, and so is one that was
+    not run on a pour of the study; the scenes' default then is "not eligible" if it is one."""
+    from bench.strategies import POUR_CASES, choose_default
+    st = _study([{"today": 30.0, "a": 10.1, "b": 10.0}], "b")
+    pour = next(iter(POUR_CASES))
+    st["cases"][pour] = {"levels": [{"cells": 1000, "configs": {
+        "today": {"converged": True}, "a": {"converged": True}, "b": {"converged": False}}}]}
+    rule = choose_default(st)
+    assert rule["fastest"] == "a" and rule["excluded_by"] == {"b": [pour]}
+    assert rule["scene_default_is"] == "not eligible"
+    del st["cases"][pour]["levels"][0]["configs"]["a"]
+    assert choose_default(st)["fastest"] is None
+    # other cases count too: a failure below repose excludes as well
+    st["cases"][pour]["levels"][0]["configs"].update({"a": {"converged": True}, "b": {"converged": True}})
+    st["cases"]["below repose, c = 0"] = {"levels": [{"cells": 1000, "configs": {"b": {"converged": False}}}]}
+    assert choose_default(st)["fastest"] == "a"
+
+
+def test_the_bench_pours_as_the_runner_does(tmp_path):
+    """bench.strategies.plain_solve on a pour (common.Problem.ramp) is the runner's pour:
+    with the default (the scenes' [solver] settings) every layer's steps take the Newton
+    iterations they take in run_scene, and the residual norms agree."""
+    from conftest import COARSE
+    from bench.common import Problem
+    from bench.strategies import CONFIGS, DEFAULT, POUR, _settings, plain_solve
+    from model.runs.run import run_scene
+    from model.scenes.load import load_scene
+
+    overrides = [*COARSE, *POUR, "construction.layers=3"]
+    pr = Problem("below-repose", overrides)
+    assert pr.layered and pr.problem.newton.viscous_continuation == "never"   # (as run_scene)
+    s = _settings(pr, CONFIGS[DEFAULT])
+    shipped = load_scene("below-repose")["solver"]
+    assert all(getattr(s, k) == shipped[k] for k in ("linear_solver", "line_search", "homogeneous_scaling",
+                                                      "apex_tangent", "blr_tolerance"))
+    run, _ = plain_solve(pr, CONFIGS[DEFAULT])
+    assert run["converged"] and len(run["levels"][0]["iterations"]) == 3 * 2   # 3 layers, 2 steps each
+    summary = run_scene(load_scene("below-repose", overrides + ["outputs.fields=false", "outputs.wedge=false"]),
+                        tmp_path / "pour")
+    assert summary["converged"]
+    assert [st["iterations"] for st in summary["steps"]] == run["levels"][0]["iterations"]
+    np.testing.assert_allclose([st["residual_norms"][-1] for st in summary["steps"]],
+                               [n[-1] for n in run["history"]["residual_norms"]], rtol=1e-6)
+
+
 def test_kept_needs_a_difference_beyond_the_noise_margin():
     from bench.strategies import _kept
     case = _study([{"today": 10.0, "scaled start": 9.9}], "x")["cases"]["at repose, c = 0"]
