@@ -174,6 +174,139 @@ def test_bonded_layer_ratio_from_the_elastic_stiffness():
         assert sigma[0] / sigma[1] == pytest.approx(rs.bonded_layer_ratio(nu), rel=1e-12)
 
 
+# ------------------------------------------------------------------ the update of a partly placed body
+def _partly_placed_case():
+    from model.constitutive.material import MohrCoulomb
+
+    material = MohrCoulomb(E=1000.0, nu=0.3, cohesion=0.0, friction_deg=30.0, dilatancy_deg=30.0)
+    C = material.elastic_stiffness()
+    # cell 0 placed, cell 1 filler; point 0 in tension (returns to the apex for c = 0),
+    # point 1 compressed far beyond yield (plastic, not at the apex), point 2 elastic
+    strain = np.array([[[1e-3, 1e-3, 0.0, 0.0], [2e-3, -8e-3, 0.0, 0.0], [-1e-3, -1e-3, 0.0, 0.0]]] * 2)
+    trial = strain @ C.T
+    placed = np.array([[True] * 3, [False] * 3])
+    return material, C, strain, trial, placed
+
+
+def test_placed_points_get_the_modes_apex_stiffness_and_the_filler_its_own():
+    """A point of a placed layer returned to the cone's apex gets a C in its tangent when
+    the mode asks for it (apex_tangent: its exact tangent is 0; a row of such cells along a
+    fresh layer's surface made J singular), like a point of a fully placed body; the other
+    placed points get the return map's consistent tangent, the filler s C."""
+    from model.constitutive.material import APEX
+    from model.fem.update import UpdateMode, partly_placed
+
+    material, C, strain, trial, placed = _partly_placed_case()
+    plain = material.return_map(trial[0])
+    assert plain.return_type[0] == APEX and plain.return_type[1] not in (APEX, 0) and plain.return_type[2] == 0
+    assert np.abs(plain.tangent[0]).max() == 0.0     # (the exact tangent at the apex)
+    zero = np.zeros_like(trial)
+    for a in (0.0, 1e-3):
+        stress, tangent, result, n = partly_placed(UpdateMode(material, apex_jacobian_stiffness=a), trial, strain,
+                                                   zero, zero, placed, C, 1e-4, elastic_only=False)
+        assert n == 3
+        np.testing.assert_allclose(tangent[0, 0], a * C, rtol=1e-14, atol=0.0)
+        np.testing.assert_allclose(tangent[0, 1:], plain.tangent[1:], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(stress[0], plain.stress, rtol=1e-12, atol=1e-14)   # the residual is exact
+        np.testing.assert_allclose(tangent[1], np.broadcast_to(1e-4 * C, (3, 4, 4)), rtol=1e-14)
+        np.testing.assert_allclose(stress[1], 1e-4 * trial[1], rtol=1e-14)
+        assert list(result.return_type.reshape(2, 3)[1]) == [0, 0, 0]
+
+
+def test_placed_points_follow_the_modes_viscous_blend():
+    """Duvaut-Lions at the placed points: sigma = (x + beta R(x)) / (1 + beta), tangent
+    (C + beta D) / (1 + beta), as in a fully placed body."""
+    from model.fem.update import UpdateMode, partly_placed
+
+    material, C, strain, trial, placed = _partly_placed_case()
+    plain = material.return_map(trial[0])
+    beta = 10.0
+    zero = np.zeros_like(trial)
+    stress, tangent, _, _ = partly_placed(UpdateMode(material, viscous_ratio=beta), trial, strain, zero, zero,
+                                          placed, C, 1e-4, elastic_only=False)
+    np.testing.assert_allclose(stress[0], (trial[0] + beta * plain.stress) / (1 + beta), rtol=1e-12)
+    np.testing.assert_allclose(tangent[0], (C + beta * plain.tangent) / (1 + beta), rtol=1e-12, atol=1e-12)
+
+
+def _pour_solver(layer_height):
+    """A coarse below-repose solver built for a pour, gravity on the placed material held
+    at 1, the material under the similar pile of height ``layer_height`` H placed
+    (0: nothing placed, the filler alone)."""
+    from conftest import COARSE
+    from model.fem.construction import SOFT_FILLER
+    from model.runs.pile_solver import build_pile
+
+    pour = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers", "construction.layers=3"]
+    _, _, solver = build_pile("below-repose", COARSE + pour, filler_stiffness=SOFT_FILLER)
+    x = solver.quadrature_points().mean(axis=1, keepdims=True)
+    under = x[..., 1] <= layer_height - np.abs(x[..., 0]) * math.tan(math.radians(SLOPE))
+    solver.hold_reached("main", 1.0)
+    solver.start_layer(np.broadcast_to(under, solver.placed.shape))
+    return solver
+
+
+def _direction(solver, probe_factor):
+    """The Newton direction from the converged state at the layer factor ``probe_factor``."""
+    solver.set_factor("probe", probe_factor)
+    solver.start_from_converged()
+    solver.assemble_residual()
+    solver.assemble_jacobian()
+    assert solver.solve_linear(exact=True)
+    return solver.du.array.copy()
+
+
+def _at(solver, u0, d, t):
+    """The state u0 + t d: (potential point, R . d)."""
+    solver.u.x.array[:] = u0 + t * d
+    solver.u.x.scatter_forward()
+    solver.constitutive_update(tangent=False)
+    solver.assemble_residual()
+    return solver.potential_point(), float(solver.b.array @ d)
+
+
+def test_the_potential_of_the_filler_alone_is_its_strain_energy():
+    """Nothing placed: the body is the linear elastic filler s C, so the potential's change
+    along d from the converged state is exactly s t^2 d.K_e d / 2 (K_e assembled with C)."""
+    from model.fem.construction import SOFT_FILLER
+
+    import model.fem.compat as fc
+
+    solver = _pour_solver(0.0)
+    assert not solver.placed.any()
+    # (a smooth d that the supports allow: 0 on the base y = 0, d_x = 0 on the axis x = 0)
+    x, y = fc.node_coordinates(solver.V).T
+    d = 1e-3 * np.stack([x * y * (1 + np.sin(3 * y)), y * y * np.cos(2 * x)], axis=1).reshape(-1)
+    u0 = solver.u.x.array.copy()
+    Ke = solver.elastic_matrix()
+    v = Ke.createVecRight()
+    v.array[:] = d
+    dKd = float(v.dot(Ke * v))
+    assert dKd > 0
+    start, _ = _at(solver, u0, d, 0.0)
+    for t in (0.25, 1.0):
+        _at(solver, u0, d, t)
+        assert solver.potential_change(start) == pytest.approx(0.5 * SOFT_FILLER * t ** 2 * dKd, rel=1e-9)
+
+
+def test_the_potential_of_a_partly_placed_body_is_the_residuals_antiderivative():
+    """Layer 1 of 3 placed (Mohr-Coulomb, c = 0) under the filler: along a Newton direction
+    d, D(t) = Pi(u0 + t d) - Pi(u0) - t R(u0).d has D'(t) = R(u0 + t d).d - R(u0).d
+    (central differences; the potential's gradient is the residual)."""
+    solver = _pour_solver(1.0 / 3.0)
+    assert 0 < solver.placed.mean() < 1
+    d = _direction(solver, 1.0)
+    u0 = solver.u.x.array.copy()
+    start, r0 = _at(solver, u0, d, 0.0)
+    h = 1e-4
+    for t in (0.3, 0.7, 1.0):
+        _, rt = _at(solver, u0, d, t)
+        _at(solver, u0, d, t + h)
+        up = solver.potential_change(start)
+        _at(solver, u0, d, t - h)
+        down = solver.potential_change(start)
+        assert (up - down) / (2 * h) == pytest.approx(rt - r0, rel=1e-5)
+
+
 # ------------------------------------------------------------------ runs (tiny meshes)
 TINY = ["mesh.size=0.1", "mesh.apex_size=0.05", "mesh.surface_size=0.05"]
 LAYERS = ['effects=["gravity", "plasticity", "construction"]', "construction.mode=layers"]
@@ -208,3 +341,32 @@ def test_elastic_pour_differs_from_elastic_switch_on_and_is_in_equilibrium(tmp_p
     assert poured["mesh"]["cells"] == switch["mesh"]["cells"]
     sa, sb = (np.load(tmp_path / tag / "stress_qp.npz")["stress"] for tag in ("elastic-switch", "elastic-pour"))
     assert np.linalg.norm(sa - sb) > 0.05 * np.linalg.norm(sa)
+
+
+# ------------------------------------------------------------------ pours on the shipped solver settings
+#: a coarse mesh on which the pours that stopped at layer 1 on the shipped mesh (issue 23) stop
+#: the same way without the apex tangent at placed points (measured: 20 deg N = 2, 3, 4; 24 deg
+#: N = 3, 4; at repose N = 2, of these twelve cases; on conftest's COARSE only 4 of them)
+POUR_MESH = ["mesh.refine=0.5"]
+POUR_CASES = {"20 deg": ("below-repose", []), "24 deg": ("below-repose", ["geometry.slope_deg=24"]),
+              "at repose": ("at-repose", [])}
+
+
+@pytest.mark.parametrize("case", list(POUR_CASES))
+@pytest.mark.parametrize("layers", [2, 3, 4, 7])
+def test_pours_converge_on_the_shipped_solver_settings(tmp_path, case, layers):
+    """Issue 23: every layer placed with the scene's own [solver] section (no override),
+    without a step cut, and the poured pile balances its weight."""
+    from model.runs.run import run_scene
+    from model.scenes.load import load_scene
+
+    scene, extra = POUR_CASES[case]
+    summary = run_scene(load_scene(scene, LAYERS + POUR_MESH + extra + [f"construction.layers={layers}",
+                                                                        "outputs.fields=false", "outputs.wedge=false"]),
+                        tmp_path / "pour")
+    assert summary["parameters"]["solver"] == load_scene(scene)["solver"]   # the shipped settings
+    assert summary["converged"], summary["failure"]
+    placed = [layer["points_placed"] for layer in summary["construction"]["layers"]]
+    assert len(placed) == layers and sum(placed) == summary["mesh"]["quadrature_points"]
+    assert all(step["converged"] for step in summary["steps"])   # no step cut
+    assert summary["equilibrium"]["relative_error"] < 1e-8
