@@ -257,8 +257,8 @@ class Problem:
         ``loading.steps``; raises ``SolveFailed``. ``solver.timings.total`` is the time of
         the load stepping (for a pour, of every layer's ramp)."""
         if self.layered:
-            from model.runs.run import _pour_in_layers
-            _pour_in_layers(solver, self.problem, self.typed.construction, log or (lambda line: None))
+            from model.runs.run import pour_in_layers
+            pour_in_layers(solver, self.problem, self.typed.construction, log or (lambda line: None))
         else:
             solver.solve(self.problem.steps)
 

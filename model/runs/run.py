@@ -224,7 +224,8 @@ def _experiment_phase(solver, experiment, say):
     return experiment
 
 
-def _pour_in_layers(solver, problem, construction: Construction, say, record: dict, check=None) -> None:
+def pour_in_layers(solver, problem, construction: Construction, say, record: dict | None = None,
+                   check=None) -> dict:
     """Pour the pile as N similar piles of heights H k/N (apex on the axis, same slope):
     layer k is the material under the k-th pile and not under the (k-1)-th, placed
     unstressed on the deformed pile below it; its weight is ramped in
@@ -232,7 +233,8 @@ def _pour_in_layers(solver, problem, construction: Construction, say, record: di
     conforms to the layers (``PileMeshSpec.layers``), so each layer's free surface is a
     straight chain of element edges at the slope.
 
-    ``record`` (the summary's ``construction``) is filled as the pour goes, so that it
+    ``record`` (the summary's ``construction``; a new dict when None; returned) is filled
+    as the pour goes, so that it
     describes a pour that stops as well as one that finishes: ``layers_planned`` N,
     ``layers`` (one entry per finished layer: points placed, Newton iterations, the
     indices of its steps in the summary's ``steps``), ``layers_placed``,
@@ -248,6 +250,7 @@ def _pour_in_layers(solver, problem, construction: Construction, say, record: di
     x = solver.quadrature_points()
     slope = math.tan(math.radians(spec.slope_deg))
     solver.hold_reached("main", 1.0)          # gravity on the placed material: weight 1
+    record = {} if record is None else record
     record.update({"mode": "layers", "layers_planned": n, "layers": [], "layers_placed": 0,
                    "layer_in_progress": 1, "layer_load_factor_reached": 0.0, "layer_steps": []})
     for k in range(1, n + 1):
@@ -279,6 +282,7 @@ def _pour_in_layers(solver, problem, construction: Construction, say, record: di
             record["_equilibrium"] = check(f"the converged state after layer {k}/{n}")
         say(f"layer {k}/{n}: pile height {height / spec.height:.3f} H, {placed} points placed, "
             f"{iterations} Newton iterations")
+    return record
 
 
 def pour_progress(record: dict) -> float:
@@ -486,7 +490,7 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
         f"{sizes['quadrature_points']} quadrature points, P{problem.degree}, {comm.size} rank(s), "
         f"effects {', '.join(problem.effects)}")
     converged, failure, collapse, interrupted = True, None, None, None
-    construction = {} if layered else None   # filled as the pour goes (_pour_in_layers)
+    construction = {} if layered else None   # filled as the pour goes (pour_in_layers)
     gravity_state = {"source": "solved"}
     key = states.state_key(start_scene or scene) if use_state else None
     try:
@@ -499,7 +503,7 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
             say(f"gravity: started from the stored converged state {key} (scene {gravity_state['from_scene']!r})")
         elif layered:
             try:
-                _pour_in_layers(solver, problem, typed.construction, say, construction,
+                pour_in_layers(solver, problem, typed.construction, say, construction,
                                 check=lambda text: _equilibrium(solver, problem.mesh_spec.half, text))
             except SolveFailed as exc:
                 converged, failure = False, exc
