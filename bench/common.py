@@ -230,8 +230,8 @@ class Problem:
         #: ``model.runs.run.run_scene`` pours it, with no viscous continuation (as run_scene)
         self.layered = bool(self.typed.layered)
         if self.layered:
-            self.problem = dataclasses.replace(self.problem, newton=dataclasses.replace(
-                self.problem.newton, viscous_continuation="never"))
+            from model.runs.run import pour_problem
+            self.problem = pour_problem(self.problem)
         self.mesh = mesh_pile(self.problem.mesh_spec, self.comm)
         self.domain, self.facet_tags = self.mesh.domain, self.mesh.facet_tags
         self.mesh_seconds = self.mesh.seconds

@@ -658,7 +658,19 @@ def gmsh_model(name: str):
                     gmsh.model.setCurrent(previous)
     finally:
         if owned:
-            gmsh.finalize()
+            finalize_gmsh(gmsh)
+
+
+def finalize_gmsh(gmsh) -> None:
+    """``gmsh.finalize()``, keeping the SIGINT handler in force: gmsh's finalize puts back
+    the handler it found when it was imported, which would undo one set since (the CLI's,
+    which stops a run at a converged step: ``model.runs.interrupts``)."""
+    import signal
+    import threading
+    handler = signal.getsignal(signal.SIGINT)
+    gmsh.finalize()
+    if threading.current_thread() is threading.main_thread() and handler is not None:
+        signal.signal(signal.SIGINT, handler)
 
 
 def cached_msh(spec, build, model_name: str, cache_dir=None) -> pathlib.Path:

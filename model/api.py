@@ -4,7 +4,7 @@
 and validates the scene (a name in ``model/scenes``, a TOML path, or a typed
 :class:`~model.scenes.typed.Scene`), applies the overrides, refuses bad input before any
 computation (:class:`~model.scenes.schema.SceneError` and the other named errors of
-:data:`INPUT_ERRORS`), solves, writes the run folder atomically and returns the summary
+:func:`input_errors`), solves, writes the run folder atomically and returns the summary
 (the dict of ``summary.json``; ``summary["converged"]`` is False for a solve that stopped,
 whose last converged state is written).
 
@@ -13,6 +13,9 @@ Example (the README's, run by ``tests/test_readme.py``)::
     from model import run
     summary = run("below-repose", **{"mesh.refine": 0.5, "loading.steps": 2})
     print(summary["converged"], summary["plastic_area_fraction"])
+
+A KeyboardInterrupt stops the run at once and nothing is written (the CLI instead stops
+at the next converged step and writes it; ``model.runs.interrupts``).
 
 Overrides are ``section.key`` names with Python values (``True``, ``0.5``, ``"rough"``,
 ``["gravity", "plasticity"]``), the same keys as ``--set`` (``sandpile keys``).
@@ -105,7 +108,7 @@ def user_scene(scene, overrides=()) -> dict:
 
 def check_scene(scene: dict) -> None:
     """Every check of a validated scene that needs no mesh (the pile's problem, the start
-    scene, a general mesh's groups); raises one of :data:`INPUT_ERRORS`."""
+    scene, a general mesh's groups and solver settings); raises one of :func:`input_errors`."""
     if "domain" in scene:
         from model.runs.general_problem import check_general
         from model.runs.pile_problem import newton_from_scene

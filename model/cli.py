@@ -5,16 +5,21 @@
 ``sandpile scenes``, ``sandpile point ...`` (material-point driver), ``sandpile --version``.
 
 Exit codes: 0 success; 1 a solve that stopped before the full load (its last converged
-state and a summary with ``converged: false`` are written); 2 invalid input, refused
-before any meshing or computation, with one line naming the problem and nothing written.
+state and a summary with ``converged: false`` are written, and one ``error:`` line says
+where); 2 invalid input, refused before any meshing or computation (a probe outside the
+pile: once the mesh is made), with one line naming the problem and nothing written; 130 /
+143 SIGINT / SIGTERM: the run stops at the next converged step, writes that state marked
+``interrupted`` and prints one line (a second signal stops at once). stdout: the log
+lines, then the one-line JSON brief (``--quiet``: the brief, and whatever PETSc monitors
+print); ``--version``: the package, code version and git commit.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import pathlib
 import sys
+import time
 
 # dolfinx's JIT logs every compilation at INFO on the root logger; keep the console for
 # the convergence log (set before anything configures logging)
@@ -78,14 +83,6 @@ def _fail(message: str) -> int:
     return 2
 
 
-class _Terminated(BaseException):
-    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT."""
-
-
-def _raise_terminated(signum, frame):  # noqa: ARG001 -- the signal module's signature
-    raise _Terminated()
-
-
 #: exit codes of a run stopped by a signal: 128 + the signal number, as a shell reports it
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 
@@ -121,38 +118,45 @@ def main(argv=None) -> int:
     except input_errors() as exc:
         return _fail(_input_message(exc))
     from model.runs.outputs import default_out_dir, out_dir_problem, run_brief
+    from mpi4py import MPI
     out = args.out or default_out_dir(scene, args.overrides)
-    problem = out_dir_problem(out)
+    # probed on rank 0 and shared, so that every rank takes the same way
+    problem = MPI.COMM_WORLD.bcast(out_dir_problem(out) if MPI.COMM_WORLD.rank == 0 else None, root=0)
     if problem:
         return _fail(problem)
+    started = time.time()
     if args.check:
         print(f"ok: scene {scene['name']!r} ({scene['source']}) is valid"
               + (f" with {len(args.overrides)} override(s)" if args.overrides else "")
               + f"; a run would write {out}")
         return 0
+    from model.runs.interrupts import Interrupts, Terminated
     from model.runs.run import run_scene
     log = None if args.quiet else (lambda line: print(line, flush=True))
-    # SIGTERM (a scheduler, kill) stops a run as Ctrl-C does: the solve ends at the next
-    # Python instruction, the converged steps are written, marked interrupted
-    import signal
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    # SIGINT (Ctrl-C) and SIGTERM stop the run at the next converged step, whose state is
+    # written marked interrupted; a second signal stops at once and nothing is written
+    interrupts = Interrupts().install()
     try:
         # on a terminal: a progress bar, the log lines written around it; otherwise the
         # log's one line per step
         summary = run_scene(scene, out, log=log, progress=not args.quiet and sys.stderr.isatty(),
-                            overrides=args.overrides, interruptions=(KeyboardInterrupt, _Terminated))
-    except (KeyboardInterrupt, _Terminated) as exc:   # a second signal while the folder was written
-        code = EXIT_SIGTERM if isinstance(exc, _Terminated) else EXIT_SIGINT
-        print(f"interrupted ({'SIGTERM' if code == EXIT_SIGTERM else 'SIGINT'}) before a converged state could "
-              f"be written; nothing written to {out}", file=sys.stderr)
+                            overrides=args.overrides, interrupts=interrupts)
+    except (KeyboardInterrupt, Terminated) as exc:   # the second signal
+        code = EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
+        written = (out / "summary.json").is_file() and (out / "summary.json").stat().st_mtime >= started
+        print(f"interrupted ({'SIGTERM' if code == EXIT_SIGTERM else 'SIGINT'}) twice: stopped at once; "
+              + (f"the results in {out} were written before the second signal" if written else
+                 f"nothing written to {out}"), file=sys.stderr)
         return code
     except input_errors() as exc:   # found only with the mesh (e.g. a probe outside the pile)
         return _fail(_input_message(exc))
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        interrupts.uninstall()
     from mpi4py import MPI
+
+    from model.core.io import json_text
     if MPI.COMM_WORLD.rank == 0:
-        print(json.dumps(run_brief(summary, out)))
+        print(json_text(run_brief(summary, out), indent=None))
         interrupted = summary.get("interrupted")
         if not args.quiet and not interrupted:
             print(f"outputs in {out}", file=sys.stderr)

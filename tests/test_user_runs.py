@@ -86,13 +86,21 @@ def test_a_stopped_pour_summary_agrees_with_itself(stopped_pour):
     assert all(step["load"] == "layer" for step in summary["steps"])
     assert layers_of_steps == sorted(layers_of_steps) and layers_of_steps[-1] == k
     assert set(layers_of_steps) == set(range(1, k + 1))
-    # the equilibrium check is made on a converged state, and says which
+    # f is the weight factor of layer k's last converged step (0 when none converged)
+    done = [step["load_factor"] for step in summary["steps"] if step["layer"] == k and step["converged"]]
+    assert f == (done[-1] if done else 0.0)
+    # the equilibrium check is made on a converged state, and says which; its weight is
+    # that of the similar piles placed (heights k/N on the conforming mesh, area h^2 / tan)
     check = summary["equilibrium"]
-    assert check["weight"] > 0 and check["relative_error"] < 1e-8
+    cot = 1.0 / math.tan(math.radians(40.0))
     if f == 0.0:
         assert check["state"] == f"the converged state after layer {placed}/10"
+        weight = (placed / 10) ** 2 * cot
     else:
         assert f"layer {k}/10" in check["state"]
+        weight = ((placed / 10) ** 2 + f * ((k / 10) ** 2 - (placed / 10) ** 2)) * cot
+    assert check["weight"] == pytest.approx(weight, rel=1e-9)
+    assert check["relative_error"] < 1e-8
 
 
 def test_a_stopped_pour_fields_leave_unplaced_cells_blank(stopped_pour):
@@ -163,13 +171,16 @@ def test_an_interrupted_pour_says_where_and_the_next_run_works(tmp_path, signum,
     assert summary["converged"] is False and summary["interrupted"]["signal"] == name
     placed = summary["construction"]["layers_placed"]
     assert 3 <= placed < 40 and f"({placed} layers placed)" in lines[0]
-    assert summary["equilibrium"]["relative_error"] < 1e-6
+    assert summary["equilibrium"]["relative_error"] < 1e-8
+    assert all(step["load"] == "layer" and 1 <= step["layer"] <= placed + 1 for step in summary["steps"])
     # the next identical run replaces that folder and finishes
     again = sandpile(*args, "--quiet", env_extra={"SANDPILE_CACHE_DIR": str(tmp_path / "c")})
     assert again.returncode == 0, again.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["converged"] is True and summary["interrupted"] is None
     assert summary["construction"]["layers_placed"] == 40
+    # the whole pile's weight: its area H^2 / tan(20 deg) (unit weight 1)
+    assert summary["equilibrium"]["weight"] == pytest.approx(1.0 / math.tan(math.radians(20.0)), rel=1e-9)
 
 
 # ------------------------------------------------------------- output folders, briefs
@@ -265,3 +276,17 @@ def test_a_section_without_its_effect_says_how_to_add_it(tmp_path):
     accepted = sandpile("run", "below-repose", "--check", "--set", "construction.mode=layers", "--set", suggestion,
                         cwd=tmp_path)
     assert accepted.returncode == 0, accepted.stderr
+
+
+def test_an_experiment_whose_gravity_solve_stops_says_so(tmp_path):
+    """The experiment is not made, the summary says why, and the folder is written."""
+    out = tmp_path / "out"
+    result = sandpile("run", "surface-probe", *with_sets("probe.x=0.3", "probe.y=0.3", "mesh.refine=0.5",
+                                                        "solver.max_iterations=1", "solver.max_step_cuts=0"),
+                      "--out", str(out), env_extra={"SANDPILE_CACHE_DIR": str(tmp_path / "cache")})
+    assert result.returncode == 1
+    one_error_line(result)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["converged"] is False
+    assert summary["experiment"]["failure"] == "not made: the gravity solve did not converge"
+    assert summary["experiment"]["held"] is None and summary["experiment"]["curve_force_displacement"] == []

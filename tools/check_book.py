@@ -188,8 +188,11 @@ def inspect_page(path: pathlib.Path, chapter: bool) -> PageReport:
     if "Traceback" in "".join(parser.text):
         report.problems.append("error output: the text 'Traceback' appears on the page")
     shown = " ".join(parser.shown_text)
-    for match in sorted({m.group(0) for m in NON_FINITE.finditer(shown)}):
-        where = shown[max(0, shown.find(match) - 40): shown.find(match) + 40].replace("\n", " ")
+    first = {}
+    for m in NON_FINITE.finditer(shown):
+        first.setdefault(m.group(0), m.start())
+    for match, at in sorted(first.items()):
+        where = shown[max(0, at - 40): at + 40].replace("\n", " ")
         report.problems.append(f"non-finite number {match!r} shown: ...{where}...")
     for match in sorted({m.group(0) for m in WARNING.finditer(" ".join(parser.output_text))}):
         report.problems.append(f"Python warning in a cell output: {match.strip()}")

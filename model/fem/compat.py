@@ -89,7 +89,7 @@ def mesh_from_msh(path: pathlib.Path, comm=MPI.COMM_WORLD):
     converted with ``gmshio.model_to_mesh`` (``read_from_msh`` is broken in 0.5.2).
     """
     import gmsh
-    from meshes.pile import gmsh_is_initialized
+    from meshes.pile import finalize_gmsh, gmsh_is_initialized
 
     own_gmsh = comm.rank == 0 and not gmsh_is_initialized()
     if comm.rank == 0:
@@ -101,7 +101,7 @@ def mesh_from_msh(path: pathlib.Path, comm=MPI.COMM_WORLD):
         domain, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=2)
     finally:
         if own_gmsh:
-            gmsh.finalize()
+            finalize_gmsh(gmsh)
     domain.topology.create_connectivity(domain.topology.dim - 1, domain.topology.dim)
     return domain, cell_tags, facet_tags
 

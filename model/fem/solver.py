@@ -523,7 +523,8 @@ class ElastoplasticSolver:
 
     def quadrature_data(self) -> dict:
         """Owned quadrature points: coordinates (N,2), stress (N,4), plastic (N,), weight
-        (N,) = reference weight * |det J|, equivalent plastic strain (N,). Tension positive."""
+        (N,) = reference weight * |det J|, equivalent plastic strain (N,), placed (N,): material
+        present (False only at points of a pour's layers not yet placed). Tension positive."""
         n_owned = fc.num_owned_cells(self.domain)
         cells = self.fields.cells[:n_owned]
         return {
@@ -532,6 +533,7 @@ class ElastoplasticSolver:
             "plastic": self.plastic_n[:n_owned].reshape(-1),
             "weight": self.fields.weights(cells).reshape(-1),
             "plastic_strain_eq": self.plastic_strain_eq[:n_owned].reshape(-1),
+            "placed": self.state_n.placed[:n_owned].reshape(-1),
         }
 
     def mesh_sizes(self) -> dict:

@@ -22,7 +22,12 @@ cells), with
   whose quadrature points are at yield); ``equivalent_plastic_strain`` (cell average);
 * node fields (``Center="Node"``): ``displacement`` (3 components, u_z = 0) and the smooth
   versions ``<name>_nodal_avg`` of sxx, syy, szz, sxy, p, q and mobilised_friction: at each
-  vertex, the area-weighted average of the cell values of the cells around it.
+  vertex, the area-weighted average of the cell values of the cells around it;
+* a pile poured in layers: the cell field ``placed`` (the share of the cell's quadrature
+  points where material is placed: 0 or 1 for layers of whole cells); every other field
+  of a cell not yet placed is NaN, so is the displacement of a vertex that touches no
+  placed cell, and the nodal averages leave such cells out (NaN where none is left):
+  the filler is not the pile, and ParaView leaves NaN blank.
 
 The heavy data go to ``fields.bin`` (raw little-endian float64 / int64, referenced with
 ``Format="Binary"`` and a byte offset). dolfinx 0.5's XDMFFile is not used: it writes each

@@ -178,7 +178,7 @@ def solve_summary(scene: dict, overrides, solver, sizes: dict, effects, converge
         "collapse_load_factor": None if collapse is None else collapse["collapse_load_factor"],
         "collapse": collapse,
         "failure": failure_entry(failure),
-        "steps": [vars(s) for s in solver.steps],
+        "steps": [dict(vars(s)) for s in solver.steps],   # copies: the summary may relabel them
         "newton_iterations_total": int(sum(s.iterations for s in solver.steps)),
         "timing_s": solver.timings.as_dict(),
         "work": {**solver.counters.as_dict(), "residual_terms": solver.residual_terms},

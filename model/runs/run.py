@@ -13,7 +13,8 @@ directory, ``results/<scene>+<overrides>/`` for a run with overrides; see
 * ``fields.xdmf`` (+ ``fields.bin``) for ParaView, one time value per load step, whole
   pile (``model.runs.field_series``);
 * ``stress_qp.npz``: ``x`` (N,2), ``stress`` (N,4, tension positive), ``plastic`` (N,),
-  ``weight`` (N,) = quadrature weight * |J|, for the whole pile (a half pile is
+  ``weight`` (N,) = quadrature weight * |J|, ``placed`` (N,, False at a pour's points not
+  yet placed), for the whole pile (a half pile is
   mirrored: x -> -x, sxy -> -sxy);
 * ``log.txt``: the convergence log.
 
@@ -43,6 +44,7 @@ from model.fem.solver import ProbeLoad, SolveFailed, quadrature_degree_for
 from model.runs import plate, states
 from model.runs.field_series import FieldSeries
 from model.runs.general_problem import run_general
+from model.runs.interrupts import Interrupts, RunInterrupted
 from model.runs.outputs import (FIELD_MEANINGS, default_out_dir, finite_or_raise, say_to, solve_summary,
                                 write_run_folder)
 from model.runs.pile_problem import problem_from_scene
@@ -261,21 +263,23 @@ def pour_in_layers(solver, problem, construction: Construction, say, record: dic
         under = np.repeat(under_cell[:, None], x.shape[1], axis=1)
         before = len(solver.steps)
         record["layer_in_progress"], record["layer_load_factor_reached"] = k, 0.0
+        placed_before = solver.placed.copy()
         placed = solver.start_layer(under)
+        record["_areas"] = (_area(solver, placed_before), _area(solver, solver.placed & ~placed_before))
         try:
             solver.solve(steps, target=1.0, load="probe")
         except SolveFailed as exc:
-            record["layer_load_factor_reached"] = float(solver.reached_probe_factor)
-            record["layer_steps"].append([k, before, len(solver.steps)])
             raise SolveFailed(f"layer {k}/{n} (pile height {height / spec.height:.3f} H): {exc}",
                               exc.load_factor_reached, exc.residual_stalled_at) from None
-        finally:
+        finally:   # finished, failed or interrupted: the layer's steps and converged factor
             record["layer_load_factor_reached"] = float(solver.reached_probe_factor)
+            record["layer_steps"].append([k, before, len(solver.steps)])
         solver.finish_layer()
+        placed_area, layer_area = record["_areas"]
+        record["_areas"] = (placed_area + layer_area, 0.0)   # layer k is now part of the placed weight
         iterations = sum(s.iterations for s in solver.steps[before:])
         record["layers"].append({"layer": k, "height": height, "points_placed": placed,
                                  "newton_iterations": iterations, "steps": [before, len(solver.steps)]})
-        record["layer_steps"].append([k, before, len(solver.steps)])
         record.update({"layers_placed": k, "layer_in_progress": None if k == n else k + 1,
                        "layer_load_factor_reached": 0.0})
         if check is not None:
@@ -283,6 +287,12 @@ def pour_in_layers(solver, problem, construction: Construction, say, record: dic
         say(f"layer {k}/{n}: pile height {height / spec.height:.3f} H, {placed} points placed, "
             f"{iterations} Newton iterations")
     return record
+
+
+def pour_problem(problem):
+    """The pile problem of a pour: a layer's weight is ramped without the viscous
+    continuation (a layer step at its limit state is continued by Newton itself)."""
+    return dataclasses.replace(problem, newton=dataclasses.replace(problem.newton, viscous_continuation="never"))
 
 
 def pour_progress(record: dict) -> float:
@@ -316,10 +326,21 @@ def _label_layer_steps(steps: list, record: dict) -> None:
             step["load"], step["layer"] = "layer", k
 
 
+def _area(solver, mask) -> float:
+    """The area of the quadrature points ``mask`` (cells, points): sum of w |J| over the
+    owned points of every rank (collective)."""
+    weight = solver.quadrature_data()["weight"]
+    owned = np.asarray(mask[: fc.num_owned_cells(solver.domain)], dtype=bool).reshape(-1)
+    return float(solver.comm.allreduce(float(np.sum(weight[owned])), op=MPI.SUM))
+
+
 def _plastic_area_fraction(solver) -> float:
-    """Area fraction at yield, sum(w plastic) / sum(w), over the owned points of every rank."""
+    """Area fraction of the pile at yield, sum(w plastic) / sum(w) over the owned points of
+    every rank that carry placed material (all of them unless poured in layers)."""
     data = solver.quadrature_data()
-    local = np.array([float(np.sum(data["weight"] * data["plastic"])), float(np.sum(data["weight"]))])
+    placed = data["placed"]
+    local = np.array([float(np.sum((data["weight"] * data["plastic"])[placed])),
+                      float(np.sum(data["weight"][placed]))])
     total = solver.comm.allreduce(local, op=MPI.SUM)
     return float(total[0] / total[1]) if total[1] > 0 else 0.0
 
@@ -334,8 +355,8 @@ class StepObserver:
     layer (``layer``); for an experiment after gravity, 1 + the probe factor
     (``probe_factor``)."""
 
-    def __init__(self, say, layers: int | None = None, progress_bar=None):
-        self.say, self.layers, self.bar = say, layers, progress_bar
+    def __init__(self, say, layers: int | None = None, progress_bar=None, interrupts=None):
+        self.say, self.layers, self.bar, self.interrupts = say, layers, progress_bar, interrupts
         self.solver = self.series = self.apex = None
         self.records, self.seen, self.layers_done = [], 0, 0
 
@@ -358,12 +379,14 @@ class StepObserver:
         if new[-1].load == "main":
             self.record()
         elif self.layers is not None:
-            if s.reached_probe_factor != 1.0:
-                return
-            self.layers_done += 1
-            self.record()
+            if s.reached_probe_factor == 1.0:
+                self.layers_done += 1
+                self.record()
         else:
             self.record()
+        if self.interrupts is not None:
+            # a converged step has just been committed: a consistent state to stop at
+            self.interrupts.check(s.comm)
 
     def _where(self):
         """(time, record key, value) of the current converged state."""
@@ -410,19 +433,19 @@ def progress_bar(enabled: bool, comm, target: float = 1.0):
     return bar
 
 
-def _equilibrium(solver, half, state: str):
-    """Vertical force balance of the last converged state (``state`` says which): support
-    reactions + every external force (gravity on the placed material, probe, released
-    reactions) = 0, relative to the weight of that state (a pour: the material placed, the
-    layer in progress at its weight factor). ``relative_error`` is None when nothing
-    carries weight yet (no check is possible)."""
+def _equilibrium(solver, half, state: str, weight: float | None = None):
+    """Vertical force balance of the last converged state (``state`` says which), FE frame
+    y up: the support reactions (positive upward) plus every external force (gravity,
+    negative, on the placed material; probe; released reactions) sum to 0, relative to the
+    weight of that state (positive: rho g times the area carrying weight). ``weight``
+    (half-domain value) is that weight where the load factor alone does not give it (a
+    pour: the layers placed, the layer in progress at its weight factor, from the areas of
+    their quadrature points). ``relative_error`` is None when nothing carries weight yet."""
     # (a vertex shared by two supports, e.g. a segment's end, counts once)
     support_y = [dofs for comp, spec, dofs in solver.dirichlet_dofs if comp == 1]
     reaction = solver.base_reaction(np.unique(np.concatenate(support_y))) if support_y else 0.0
     external = solver.external_force_y()
-    # a pour: gravity on the placed material (layer in progress at its weight factor) is
-    # its only load, so its weight is -external_force_y
-    weight = 0.0 - external if solver.construction else solver.weight()
+    weight = solver.weight() if weight is None else weight
     factor = 2.0 if half else 1.0
     scale = abs(weight) if weight else abs(external)
     check = {"state": state, "weight": factor * weight, "base_reaction_y": factor * reaction,
@@ -433,8 +456,16 @@ def _equilibrium(solver, half, state: str):
     return check
 
 
+def _pour_weight(solver, record: dict) -> float:
+    """rho g (placed area + f x area of the layer in progress) of a pour's current state
+    (half-domain value, from ``record["_areas"]``: the area of the finished layers and of
+    the layer in progress, 0 once it is finished)."""
+    placed, layer = record.get("_areas", (0.0, 0.0))
+    return solver.unit_weight * (placed + solver.reached_probe_factor * layer)
+
+
 def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None, progress: bool = False,
-              comm=MPI.COMM_WORLD, state_dir=None, overrides=(), interruptions: tuple = ()) -> dict:
+              comm=MPI.COMM_WORLD, state_dir=None, overrides=(), interrupts: Interrupts | None = None) -> dict:
     """Mesh and solve a validated scene; write its outputs; return the summary.
 
     Only what the scene declares is built: no return map without ``plasticity`` (one
@@ -447,10 +478,10 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
     summary; ``progress`` shows a tqdm bar on rank 0 (log lines are written around it).
     ``scene`` is a validated scene dict or a typed :class:`~model.scenes.typed.Scene`.
 
-    ``interruptions`` (e.g. ``(KeyboardInterrupt,)``, as the CLI passes with its SIGTERM
-    exception): exceptions that stop the solve phase as a failed step does: the last
-    converged state is written with ``converged: false`` and ``interrupted``
-    {"signal", "where"}. Others (by default every one) propagate and nothing is written."""
+    ``interrupts`` (a :class:`model.runs.interrupts.Interrupts` whose handlers are
+    installed, as the CLI does): a signal stops the run at the next converged step, and
+    that state is written with ``converged: false`` and ``interrupted`` {"signal",
+    "where"}. Without it a KeyboardInterrupt propagates and nothing is written."""
     if isinstance(scene, Scene):
         scene = scene.data
     if "domain" in scene:
@@ -466,7 +497,7 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
     layered = typed.layered
     observer = StepObserver(say_to(lines, log, comm), typed.construction.layers if layered else None,
                             progress_bar(progress and not experiment_declared, comm,
-                                         typed.loading.target))
+                                         typed.loading.target), interrupts)
     say = observer.log
 
     mesh = mesh_pile(problem.mesh_spec, comm)
@@ -475,8 +506,7 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
     probe_load, experiment = (_experiment_load(problem, scene, domain, facet_tags) if experiment_declared
                               else (None, None))
     if layered:   # the solver's second load factor ramps each new layer's weight
-        problem = dataclasses.replace(problem, newton=dataclasses.replace(problem.newton,
-                                                                          viscous_continuation="never"))
+        problem = pour_problem(problem)
     settings = problem.newton
     if typed.loading.mode == "ramp-to-collapse":   # the bracketing searches the load (limit_load)
         settings = limit_load.collapse_settings(settings)
@@ -504,7 +534,8 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
         elif layered:
             try:
                 pour_in_layers(solver, problem, typed.construction, say, construction,
-                                check=lambda text: _equilibrium(solver, problem.mesh_spec.half, text))
+                               check=lambda text: _equilibrium(solver, problem.mesh_spec.half, text,
+                                                               _pour_weight(solver, construction)))
             except SolveFailed as exc:
                 converged, failure = False, exc
                 say(f"STOPPED: {exc}")
@@ -530,19 +561,26 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
                 gravity_state = {"source": "solved and stored", "key": key}
         if converged and experiment is not None:
             experiment = _experiment_phase(solver, experiment, say)
-    except interruptions as exc:
-        # Ctrl-C or SIGTERM: back to the last converged state, which is written, marked
-        # interrupted (never cached as a finished run: model.runs.cache)
+    except RunInterrupted as exc:
+        # Ctrl-C or SIGTERM, raised right after a committed step (model.runs.interrupts):
+        # that converged state is written, marked interrupted
         solver.restore()
         converged = False
-        interrupted = {"signal": "SIGINT" if isinstance(exc, KeyboardInterrupt) else "SIGTERM",
-                       "where": where_stopped(construction, solver)}
+        interrupted = {"signal": exc.signal_name, "where": where_stopped(construction, solver)}
         say(f"INTERRUPTED ({interrupted['signal']}) {interrupted['where']}")
+
+    if experiment is not None and "measure" in experiment:   # gravity stopped: no experiment was made
+        experiment.pop("measure")
+        experiment.pop("surface_height", None)
+        experiment.update({"held": None, "force_held": None, "curve_force_displacement": [],
+                           "failure": ("not made: the run was interrupted" if interrupted else
+                                       "not made: the gravity solve did not converge")})
 
     observer.finish()
     state_text = ("the final state" if converged else
                   f"the last converged state, {where_stopped(construction, solver)}")
-    equilibrium = _equilibrium(solver, problem.mesh_spec.half, state_text)
+    equilibrium = _equilibrium(solver, problem.mesh_spec.half, state_text,
+                               _pour_weight(solver, construction) if layered else None)
     if layered and not converged and construction.get("layer_load_factor_reached") == 0.0:
         # stopped at a layer's first increment: the last converged solve ended the layer before
         equilibrium = construction.get("_equilibrium") or equilibrium
@@ -580,10 +618,11 @@ def run_scene(scene: dict | Scene, out_dir: pathlib.Path | None = None, log=None
                                            "layer_load_factor_reached": construction["layer_load_factor_reached"]})
             construction.pop("layer_steps")
             construction.pop("_equilibrium", None)
+            construction.pop("_areas", None)
         summary["fields"] = FIELD_MEANINGS
     arrays = None
     if comm.rank == 0 and outputs.stress_qp:
-        arrays = {"stress_qp.npz": {k: data[k] for k in ("x", "stress", "plastic", "weight")}}
+        arrays = {"stress_qp.npz": {k: data[k] for k in ("x", "stress", "plastic", "weight", "placed")}}
     return write_run_folder(out_dir, comm, summary, lines, t_start, series, arrays)
 
 
