@@ -196,3 +196,16 @@ def test_a_python_warning_in_an_output_fails(tmp_path, capsys):
 def test_the_word_warning_in_prose_is_fine(tmp_path):
     html = make_book(tmp_path, FIGURE + "<p>VTK's Warning: a message we quote in prose is not an output</p>")
     assert run(html) == 0
+
+
+def test_a_bracket_never_shows_inf_or_nan():
+    import math
+    spec_display = importlib.util.spec_from_file_location("rh_display", REPO / "book" / "rh" / "display.py")
+    display = importlib.util.module_from_spec(spec_display)
+    spec_display.loader.exec_module(display)
+    assert display.bracket(1.0, 2.0) == "1–2"
+    assert display.bracket(8.0, math.inf) == "≥ 8 (no upper bound)"
+    assert display.bracket(math.nan, 3.0) == "≤ 3 (no lower bound)"
+    assert display.bracket(math.nan, math.inf) == "unbounded"
+    for text in (display.bracket(8.0, math.inf), display.bracket(math.nan, math.nan)):
+        assert not check_book.NON_FINITE.search(text)

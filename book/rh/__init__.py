@@ -68,7 +68,7 @@ from .flow_rule import (  # noqa: E402,F401
 from .experiments import (  # noqa: E402,F401
     EXPERIMENTS, experiment_settings, QUICK_EXPERIMENT_MESH, PLATE_REFINE, SENSITIVITY_PILES)
 from .display import (  # noqa: E402,F401
-    glue_figure, md_table, pct, deg)
+    glue_figure, md_table, pct, deg, bracket)
 from .findings import (  # noqa: E402,F401
     HOLDS_TEXT, Finding, verdict, findings_table)
 from .renders import (  # noqa: E402,F401

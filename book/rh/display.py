@@ -32,6 +32,20 @@ def pct(v, digits=2):
     return "–" if v is None or not math.isfinite(v) else f"{100 * v:.{digits}f} %"
 
 
+def bracket(lo, hi, fmt="{:.2g}") -> str:
+    """A bracket [lo, hi] as text, "lo–hi"; an unbounded end (infinite or NaN: a bracket
+    whose lower force is 0) is said in words, never as inf or nan."""
+    def bounded(v):
+        return v is not None and math.isfinite(v)
+    if bounded(lo) and bounded(hi):
+        return f"{fmt.format(lo)}–{fmt.format(hi)}"
+    if bounded(lo):
+        return f"≥ {fmt.format(lo)} (no upper bound)"
+    if bounded(hi):
+        return f"≤ {fmt.format(hi)} (no lower bound)"
+    return "unbounded"
+
+
 def deg(v):
     """An angle in degrees ('–' for None or NaN)."""
     return "–" if v is None or not math.isfinite(v) else f"{v:.2f}°"
